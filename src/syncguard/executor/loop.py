@@ -1,0 +1,489 @@
+"""The reference executor: the plan–execute loop of DESIGN §3, steps 1–6 in that order.
+
+The executor is a pure function on immutable run states, in the style of omega's steps:
+``init()`` gives the state after step 0, ``step(state, events)`` the state after the next
+step. Branching runs (the verifier's search over disturbances) share prefixes for free.
+A step that is not enabled raises: a disturbance outside the envelope
+(:class:`DisturbanceError`), an eigen plan that is not a transition, or a planner's plan that
+fails its checks (:class:`PlanError`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+from syncguard.executor.protocol import Planner, PlanRequest, PlanResponse
+from syncguard.executor.records import (
+    Abort,
+    AppliedDisturbance,
+    Outcome,
+    Run,
+    StepRecord,
+    Upload,
+)
+from syncguard.model import (
+    AgentPlan,
+    AgentState,
+    DisturbanceError,
+    DisturbanceEvent,
+    JointPlan,
+    JointState,
+    Mission,
+    ModelError,
+    PlanError,
+    Recovery,
+    TaskSite,
+    TransitionError,
+    check_event,
+    deviates,
+    disturbed_state,
+    next_nodes,
+    recover,
+    successor,
+    validate_joint_plan,
+)
+
+Visit = tuple[int, str, str]
+"""``(step, agent, site)``: the agent's realized node satisfied the (active) site at step."""
+
+
+@dataclass(frozen=True)
+class ExecState:
+    """The whole state of a run after step ``step`` (immutable; share it freely)."""
+
+    step: int
+    realized: tuple[JointState, ...]
+    eigen: tuple[AgentPlan | None, ...]
+    beliefs: tuple[AgentPlan | None, ...]
+    plan: JointPlan | None
+    lost: frozenset[str]
+    last_sync: tuple[int, ...]
+    visits: tuple[Visit, ...]
+    confirmed: frozenset[str]
+    events: tuple[DisturbanceEvent, ...]
+    aborts: tuple[Abort, ...]
+    records: tuple[StepRecord, ...]
+    finished: bool
+
+
+class Executor:
+    """Runs a mission with a planner under given disturbances.
+
+    Parameters
+    ----------
+    mission
+        The mission to run.
+    planner
+        Any object with ``plan(PlanRequest) -> PlanResponse``.
+    """
+
+    def __init__(self, mission: Mission, planner: Planner) -> None:
+        self.mission = mission
+        self.planner = planner
+        self._names = mission.agent_names
+
+    # -- protocol ---------------------------------------------------------------------------
+    def init(self) -> ExecState:
+        """Step 0: everyone in sync, the planner plans from the start state, all receive it."""
+        m = self.mission
+        start = m.initial_state()
+        visits = self._visits(0, start, frozenset())
+        everyone = self._names
+        uploads = tuple(
+            Upload(a, start[i], self._sites_of(visits, a, -1, 0)) for i, a in enumerate(everyone)
+        )
+        confirmed = frozenset(s for u in uploads for s in u.sites)
+        working = tuple(s for s in m.sites_at(0) if s.id not in confirmed)
+        request = PlanRequest(m, 0, start, frozenset(everyone), {}, None, working)
+        response = self._call_planner(request)
+        none: tuple[AgentPlan | None, ...] = tuple(None for _ in everyone)
+        aborts: tuple[Abort, ...]
+        if response.plan is None:
+            why = response.explanation or "the planner found no plan"
+            abort = Abort(0, None, f"no initial plan: {why}")
+            eigen, plan, aborts, finished = none, None, (abort,), True
+        else:
+            plan = response.plan
+            eigen = tuple(plan.project(a) for a in everyone)
+            aborts, finished = (), m.horizon == 0
+        record = StepRecord(
+            step=0,
+            realized=start,
+            intended=start,
+            disturbances=(),
+            recoveries=(),
+            unrecoverable=(),
+            lost=(),
+            synced=everyone,
+            uploads=uploads,
+            satisfied=self._first_satisfied(visits, (), 0),
+            confirmed=tuple(sorted(confirmed)),
+            working_set=tuple(s.id for s in working),
+            planner_called=True,
+            plan_found=plan is not None,
+            explanation=response.explanation,
+            delivered=everyone if plan is not None else (),
+            plan=plan,
+            eigen=eigen,
+            beliefs=eigen,
+        )
+        return ExecState(
+            step=0,
+            realized=(start,),
+            eigen=eigen,
+            beliefs=eigen,
+            plan=plan,
+            lost=frozenset(),
+            last_sync=tuple(0 for _ in everyone),
+            visits=visits,
+            confirmed=confirmed,
+            events=(),
+            aborts=aborts,
+            records=(record,),
+            finished=finished,
+        )
+
+    def step(self, state: ExecState, events: Iterable[DisturbanceEvent] = ()) -> ExecState:
+        """Run step ``state.step + 1`` with the given disturbance events (all of that step).
+
+        Raises
+        ------
+        DisturbanceError
+            An event outside the envelope, for a lost agent, or for another step.
+        TransitionError
+            The run is over, or an eigen plan asks for a move that is not a transition.
+        PlanError
+            The planner returned a plan that is not valid for the request.
+        """
+        m = self.mission
+        if state.finished:
+            raise TransitionError("the run is over: no step is enabled")
+        k = state.step + 1
+        events = tuple(sorted(events, key=lambda e: m.index(e.agent)))
+        by_agent: dict[str, DisturbanceEvent] = {}
+        for ev in events:
+            if ev.step != k:
+                raise DisturbanceError(f"disturbance for step {ev.step} given at step {k}")
+            if ev.agent in by_agent:
+                raise DisturbanceError(f"at most one event per agent and step ({ev.agent}, {k})")
+            m.index(ev.agent)
+            by_agent[ev.agent] = ev
+
+        prev = state.realized[-1]
+        lost = set(state.lost)
+        aborts = list(state.aborts)
+        newly_lost: list[Abort] = []
+
+        # 1. Execute: intended nodes from the eigen plans, then where agents really end up.
+        intended_nodes: list[str] = []
+        final_nodes: list[str] = []
+        stuck: set[str] = set()  # cannot pay for the planned move
+        for i, agent in enumerate(m.agents):
+            here = prev[i]
+            if agent.name in lost:
+                if agent.name in by_agent:
+                    raise DisturbanceError(f"{agent.name} is lost at step {k}: no disturbance")
+                intended_nodes.append(here.node)
+                final_nodes.append(here.node)
+                continue
+            eigen = state.eigen[i]
+            if eigen is None or not eigen.covers(k):
+                raise TransitionError(f"{agent.name} has no plan for step {k}")
+            target = eigen.at(k).node
+            if target not in next_nodes(agent, m.graph, here.node):
+                raise TransitionError(
+                    f"{agent.name}'s eigen plan moves {here.node}→{target} at step {k}: "
+                    "not a transition"
+                )
+            intended_nodes.append(target)
+            pay = (
+                agent.energy is None or here.energy is None or here.energy >= agent.energy.move_cost
+            )
+            if target != here.node and not pay:
+                stuck.add(agent.name)
+                if agent.name in by_agent:
+                    raise DisturbanceError(f"{agent.name} cannot take its step {k}: no disturbance")
+                final_nodes.append(here.node)
+            elif agent.name in by_agent and by_agent[agent.name].to is not None:
+                final_nodes.append(by_agent[agent.name].to or target)
+            else:
+                final_nodes.append(target)
+
+        realized: list[AgentState] = []
+        intended: list[AgentState] = []
+        applied: list[AppliedDisturbance] = []
+        earlier = list(state.events)
+        for i, agent in enumerate(m.agents):
+            here = prev[i]
+            if agent.name in lost:
+                realized.append(here)
+                intended.append(here)
+                continue
+            target = intended_nodes[i]
+            charging = target == here.node and any(
+                prev[m.index(p)].node == here.node and final_nodes[m.index(p)] == here.node
+                for p in agent.recharge_partners
+            )
+            nxt = (
+                None
+                if agent.name in stuck
+                else successor(agent, here, target, partner_present=charging)
+            )
+            if nxt is None:
+                dead = AgentState(here.node, 0)
+                realized.append(dead)
+                intended.append(dead)
+                lost.add(agent.name)
+                newly_lost.append(Abort(k, agent.name, f"out of energy at step {k}"))
+                if agent.name in by_agent:
+                    raise DisturbanceError(f"{agent.name} cannot take its step {k}: no disturbance")
+                continue
+            intended.append(nxt)
+            event = by_agent.get(agent.name)
+            if event is None:
+                realized.append(nxt)
+                continue
+            check_event(m, event, nxt, earlier)
+            earlier.append(event)
+            actual = disturbed_state(nxt, event)
+            if actual.energy is not None and actual.energy < 0:
+                actual = AgentState(actual.node, 0)
+                lost.add(agent.name)
+                newly_lost.append(
+                    Abort(k, agent.name, f"disturbance drained its energy at step {k}")
+                )
+            applied.append(AppliedDisturbance(event, nxt, actual))
+            realized.append(actual)
+        joint = tuple(realized)
+
+        # 2. Recover (Alg. 2, at the agent, on its own transition system).
+        eigen_plans = list(state.eigen)
+        recoveries: list[Recovery] = []
+        unrecoverable: list[str] = []
+        for i, agent in enumerate(m.agents):
+            plan_i = eigen_plans[i]
+            if agent.name in lost or plan_i is None:
+                continue
+            if not deviates(joint[i], plan_i.at(k)):
+                continue
+            rec = recover(agent, m.graph, joint[i], plan_i, k)
+            if rec is None:
+                unrecoverable.append(agent.name)
+            else:
+                recoveries.append(rec)
+                eigen_plans[i] = plan_i.splice(rec.path, k)
+
+        # 3. Sync on the realized joint state; uploads.
+        synced = tuple(a for a in self._names if a not in lost and m.in_sync(a, joint))
+        for a in unrecoverable:
+            if a not in synced:
+                lost.add(a)
+                newly_lost.append(Abort(k, a, f"unrecoverable disturbance out of sync at step {k}"))
+        visits = state.visits + self._visits(k, joint, frozenset(lost))
+        beliefs = list(state.beliefs)
+        last_sync = list(state.last_sync)
+        uploads = []
+        for a in synced:
+            i = m.index(a)
+            uploads.append(Upload(a, joint[i], self._sites_of(visits, a, last_sync[i], k)))
+            beliefs[i] = eigen_plans[i]
+            last_sync[i] = k
+
+        # 4. Tasks: this step's updates are in sites_at(k); confirmed sites leave; sites an
+        #    out-of-sync agent's believed plan visited since its last sync leave too.
+        confirmed = state.confirmed | {s for u in uploads for s in u.sites}
+        believed = self._believed_visited(k, synced, beliefs, last_sync)
+        working = tuple(s for s in m.sites_at(k) if s.id not in confirmed and s.id not in believed)
+
+        # 5. Plan.
+        waiting = [a for a in unrecoverable if a in synced]
+        plan = state.plan
+        response = PlanResponse(None)
+        called = k % m.planner.replan_every == 0 or bool(waiting)
+        if called:
+            estimate = tuple(
+                joint[i] if a in synced else self._believed(beliefs[i], a, k)
+                for i, a in enumerate(self._names)
+            )
+            belief_map = {a: b for a, b in zip(self._names, beliefs, strict=True) if b is not None}
+            request = PlanRequest(m, k, estimate, frozenset(synced), belief_map, plan, working)
+            response = self._call_planner(request)
+            if response.plan is not None:
+                plan = response.plan
+
+        # 6. Deliver to the agents in sync.
+        delivered: tuple[str, ...] = ()
+        if response.plan is not None:
+            delivered = synced
+            for a in synced:
+                i = m.index(a)
+                eigen_plans[i] = beliefs[i] = response.plan.project(a)
+        else:
+            for a in waiting:
+                lost.add(a)
+                newly_lost.append(
+                    Abort(k, a, f"unrecoverable disturbance and no new plan at step {k}")
+                )
+
+        aborts.extend(newly_lost)
+        record = StepRecord(
+            step=k,
+            realized=joint,
+            intended=tuple(intended),
+            disturbances=tuple(applied),
+            recoveries=tuple(recoveries),
+            unrecoverable=tuple(unrecoverable),
+            lost=tuple(newly_lost),
+            synced=synced,
+            uploads=tuple(uploads),
+            satisfied=self._first_satisfied(visits, state.visits, k),
+            confirmed=tuple(sorted(confirmed)),
+            working_set=tuple(s.id for s in working),
+            planner_called=called,
+            plan_found=response.plan is not None,
+            explanation=response.explanation,
+            delivered=delivered,
+            plan=plan,
+            eigen=tuple(eigen_plans),
+            beliefs=tuple(beliefs),
+        )
+        return ExecState(
+            step=k,
+            realized=(*state.realized, joint),
+            eigen=tuple(eigen_plans),
+            beliefs=tuple(beliefs),
+            plan=plan,
+            lost=frozenset(lost),
+            last_sync=tuple(last_sync),
+            visits=visits,
+            confirmed=frozenset(confirmed),
+            events=tuple(earlier),
+            aborts=tuple(aborts),
+            records=(*state.records, record),
+            finished=k == m.horizon,
+        )
+
+    def outcome(self, state: ExecState) -> Outcome:
+        """Task time (first step by which every required site was satisfied) and aborts; a run
+        that ended without reaching its task time aborts at the horizon."""
+        task_time = task_time_of(self.mission, state.visits)
+        aborts = state.aborts
+        if state.finished and task_time is None and not any(a.agent is None for a in aborts):
+            aborts = (*aborts, Abort(state.step, None, "horizon reached before the task was done"))
+        return Outcome(task_time, aborts)
+
+    def to_run(self, state: ExecState) -> Run:
+        return Run(self.mission.name, state.records, self.outcome(state))
+
+    # -- helpers ----------------------------------------------------------------------------
+    def _call_planner(self, request: PlanRequest) -> PlanResponse:
+        response = self.planner.plan(request)
+        if response.plan is not None:
+            if response.plan.start != request.step:
+                raise PlanError(
+                    f"the planner's plan starts at step {response.plan.start}, not {request.step}"
+                )
+            validate_joint_plan(self.mission, response.plan, request.estimate)
+        return response
+
+    def _believed(self, belief: AgentPlan | None, agent: str, k: int) -> AgentState:
+        if belief is None or not belief.covers(k):
+            raise ModelError(f"the planner has no belief of {agent} at step {k}")
+        return belief.at(k)
+
+    def _visits(self, k: int, joint: JointState, lost: frozenset[str]) -> tuple[Visit, ...]:
+        m = self.mission
+        out = []
+        for site in m.sites_at(k):
+            for agent, x in zip(m.agents, joint, strict=True):
+                if agent.name not in lost and site.satisfied_by(agent.kind, x.node):
+                    out.append((k, agent.name, site.id))
+        return tuple(out)
+
+    def _sites_of(
+        self, visits: Sequence[Visit], agent: str, after: int, upto: int
+    ) -> tuple[str, ...]:
+        """Sites ``agent`` satisfied at steps in ``(after, upto]``, in site order, once each."""
+        seen = {s for (t, a, s) in visits if a == agent and after < t <= upto}
+        return tuple(s.id for s in self.mission.all_sites if s.id in seen)
+
+    def _first_satisfied(
+        self, visits: tuple[Visit, ...], before: tuple[Visit, ...], k: int
+    ) -> tuple[tuple[str, str], ...]:
+        """``(site, agent)`` for sites first satisfied at step ``k``."""
+        done = {s for (_, _, s) in before}
+        out: list[tuple[str, str]] = []
+        for t, a, s in visits:
+            if t == k and s not in done:
+                done.add(s)
+                out.append((s, a))
+        return tuple(out)
+
+    def _believed_visited(
+        self,
+        k: int,
+        synced: tuple[str, ...],
+        beliefs: list[AgentPlan | None],
+        last_sync: list[int],
+    ) -> frozenset[str]:
+        m = self.mission
+        out: set[str] = set()
+        for i, agent in enumerate(m.agents):
+            belief = beliefs[i]
+            if agent.name in synced or belief is None:
+                continue
+            for t in range(max(last_sync[i] + 1, belief.start), min(k, belief.end + 1)):
+                node = belief.at(t).node
+                for site in m.sites_at(t):
+                    if site.satisfied_by(agent.kind, node):
+                        out.add(site.id)
+        return frozenset(out)
+
+
+def task_time_of(mission: Mission, visits: Iterable[Visit]) -> int | None:
+    """First step by which every required site has been satisfied, or ``None``."""
+    first: dict[str, int] = {}
+    for t, _, s in visits:
+        first.setdefault(s, t)
+    required: tuple[TaskSite, ...] = mission.required_sites()
+    if any(s.id not in first for s in required):
+        return None
+    return max((first[s.id] for s in required), default=0)
+
+
+def run(
+    mission: Mission,
+    planner: Planner,
+    disturbances: Iterable[DisturbanceEvent] | None = None,
+) -> Run:
+    """Run ``mission`` from step 0 to the horizon.
+
+    Parameters
+    ----------
+    disturbances
+        Events to apply; ``None`` takes the scenario's ``schedule``.
+
+    Returns
+    -------
+    Run
+        Every step's record and the outcome.
+
+    Raises
+    ------
+    DisturbanceError, TransitionError, PlanError
+        As :meth:`Executor.step`.
+    """
+    events = tuple(mission.schedule if disturbances is None else disturbances)
+    for ev in events:
+        if not 1 <= ev.step <= mission.horizon:
+            raise DisturbanceError(f"disturbance at step {ev.step} is outside 1..{mission.horizon}")
+    executor = Executor(mission, planner)
+    state = executor.init()
+    while not state.finished:
+        k = state.step + 1
+        state = executor.step(state, [e for e in events if e.step == k])
+    return executor.to_run(state)
+
+
+__all__ = ["ExecState", "Executor", "Visit", "run", "task_time_of"]

@@ -1,0 +1,71 @@
+"""The one exception hierarchy of syncguard.
+
+Every error syncguard raises on purpose derives from :class:`SyncguardError`. The classes also
+subclass the built-in that fits (``ValueError`` for bad input, ``RuntimeError`` for bugs) so
+callers that know nothing of syncguard can still catch them sensibly. "No solution" and
+"misuse" are kept apart, as in networkx: :class:`NoPlanError` is an answer, the others are not.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+class SyncguardError(Exception):
+    """Root of every error syncguard raises on purpose."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One located problem in an input file.
+
+    ``line`` and ``column`` are 1-based; 0 means "no position known" (e.g. an unreadable file).
+    ``field`` is the dotted path of the offending field (``agents.A1.energy.capacity``).
+    """
+
+    file: str
+    line: int
+    column: int
+    field: str
+    message: str
+
+    def __str__(self) -> str:
+        where = f"{self.file}:{self.line}:{self.column}" if self.line else self.file
+        subject = f"{self.field}: " if self.field else ""
+        return f"{where}: {subject}{self.message}"
+
+
+class ScenarioError(SyncguardError, ValueError):
+    """A scenario file is malformed; carries every problem found, each located."""
+
+    def __init__(self, problems: list[Problem] | tuple[Problem, ...]) -> None:
+        self.problems: tuple[Problem, ...] = tuple(problems)
+        super().__init__("\n".join(str(p) for p in self.problems))
+
+
+class ModelError(SyncguardError, ValueError):
+    """A model object was built or used inconsistently (an unknown node, agent, site...)."""
+
+
+class TransitionError(SyncguardError, ValueError):
+    """A step that is not enabled: not a transition of the agent (or joint) system."""
+
+
+class DisturbanceError(TransitionError):
+    """A disturbance event outside the scenario's disturbance envelope."""
+
+
+class PlanError(SyncguardError, ValueError):
+    """A plan that is not a valid answer to its planning problem (bad trajectory, Φ, Ψ or Ξ)."""
+
+
+class NoPlanError(SyncguardError):
+    """The planning problem has no solution (an answer, not a misuse)."""
+
+    def __init__(self, message: str, conflict: tuple[str, ...] = ()) -> None:
+        self.conflict = conflict
+        super().__init__(message)
+
+
+class InternalError(SyncguardError, RuntimeError):
+    """A bug in syncguard: an invariant that should always hold did not."""

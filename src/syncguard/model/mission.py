@@ -1,0 +1,196 @@
+"""A mission: the multi-agent system, its sync states, tasks, planner settings and disturbances."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Literal
+
+from syncguard.model.agents import Agent
+from syncguard.model.disturbance import DisturbanceEvent, Envelope
+from syncguard.model.exceptions import ModelError
+from syncguard.model.graph import Graph
+from syncguard.model.state import AgentState, JointState
+from syncguard.model.sync import AtRegion, SyncRule, WithAgent
+from syncguard.model.tasks import TaskSite, TaskUpdate
+
+Algorithm = Literal["alg1", "alg3"]
+Objective = Literal["makespan", "energy"]
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Which of the paper's algorithms plans, for which objective, how often, with which seed."""
+
+    algorithm: Algorithm = "alg3"
+    objective: Objective = "makespan"
+    replan_every: int = 1
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.algorithm not in ("alg1", "alg3"):
+            raise ModelError(f"planner algorithm must be alg1 or alg3, not {self.algorithm!r}")
+        if self.objective not in ("makespan", "energy"):
+            raise ModelError(
+                f"planner objective must be makespan or energy, not {self.objective!r}"
+            )
+        if self.replan_every < 1:
+            raise ModelError("planner replan_every must be >= 1")
+
+
+@dataclass(frozen=True, eq=False)
+class Mission:
+    """Everything the model needs about one scenario (DESIGN §2).
+
+    Steps run ``0..horizon``; agents are kept in scenario order, which is also the order of
+    every joint state.
+    """
+
+    name: str
+    horizon: int
+    graph: Graph
+    agents: tuple[Agent, ...]
+    sync: Mapping[str, SyncRule] = field(default_factory=dict)
+    tasks: tuple[TaskSite, ...] = ()
+    task_updates: tuple[TaskUpdate, ...] = ()
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    envelope: Envelope | None = None
+    schedule: tuple[DisturbanceEvent, ...] = ()
+    _index: Mapping[str, int] = field(init=False, repr=False)
+    _added: Mapping[str, int] = field(init=False, repr=False)
+    _removed: Mapping[str, int] = field(init=False, repr=False)
+    _sites: Mapping[str, TaskSite] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.horizon < 0:
+            raise ModelError("horizon must be >= 0")
+        index = {a.name: i for i, a in enumerate(self.agents)}
+        if len(index) != len(self.agents):
+            raise ModelError("duplicate agent names")
+        object.__setattr__(self, "_index", MappingProxyType(index))
+        for agent in self.agents:
+            unknown = sorted(agent.nodes - set(self.graph.nodes))
+            if unknown:
+                raise ModelError(f"agent {agent.name}: unknown nodes {unknown}")
+            for partner in agent.recharge_partners:
+                if partner not in index or partner == agent.name:
+                    raise ModelError(f"agent {agent.name}: bad recharge partner {partner!r}")
+        for name, rule in self.sync.items():
+            if name not in index:
+                raise ModelError(f"sync: unknown agent {name!r}")
+            for clause in rule:
+                if isinstance(clause, WithAgent) and (
+                    clause.agent not in index or clause.agent == name
+                ):
+                    raise ModelError(f"sync of {name}: bad partner {clause.agent!r}")
+        object.__setattr__(self, "sync", MappingProxyType(dict(self.sync)))
+        added: dict[str, int] = {}
+        removed: dict[str, int] = {}
+        sites: dict[str, TaskSite] = {}
+        for site in self.tasks:
+            self._add_site(site, 0, added, sites)
+        for update in sorted(self.task_updates, key=lambda u: u.step):
+            if not 1 <= update.step <= self.horizon:
+                raise ModelError(f"task update at step {update.step} is outside 1..{self.horizon}")
+            for site in update.add:
+                self._add_site(site, update.step, added, sites)
+            for site_id in update.remove:
+                if site_id not in added or added[site_id] > update.step or site_id in removed:
+                    raise ModelError(
+                        f"task update at step {update.step}: cannot remove {site_id!r}"
+                    )
+                removed[site_id] = update.step
+        object.__setattr__(self, "_added", MappingProxyType(added))
+        object.__setattr__(self, "_removed", MappingProxyType(removed))
+        object.__setattr__(self, "_sites", MappingProxyType(sites))
+
+    def _add_site(
+        self, site: TaskSite, step: int, added: dict[str, int], sites: dict[str, TaskSite]
+    ) -> None:
+        if site.id in added:
+            raise ModelError(f"task site id {site.id!r} is used twice")
+        unknown = sorted(site.nodes - set(self.graph.nodes))
+        if unknown:
+            raise ModelError(f"task site {site.id}: unknown nodes {unknown}")
+        added[site.id] = step
+        sites[site.id] = site
+
+    # -- agents ---------------------------------------------------------------------------
+    @property
+    def agent_names(self) -> tuple[str, ...]:
+        return tuple(a.name for a in self.agents)
+
+    def index(self, agent: str) -> int:
+        """Position of ``agent`` in the scenario's agent order."""
+        try:
+            return self._index[agent]
+        except KeyError:
+            raise ModelError(f"unknown agent {agent!r}") from None
+
+    def agent(self, name: str) -> Agent:
+        return self.agents[self.index(name)]
+
+    def initial_state(self) -> JointState:
+        """The joint start state."""
+        return tuple(
+            AgentState(a.start, None if a.energy is None else a.energy.initial) for a in self.agents
+        )
+
+    # -- sync -----------------------------------------------------------------------------
+    def sync_rule(self, agent: str) -> SyncRule:
+        return self.sync.get(agent, ())
+
+    def always_in_sync(self, agent: str) -> bool:
+        """An agent with no sync rule is permanently linked (the paper's UGVs and bases)."""
+        return not self.sync_rule(agent)
+
+    def in_sync(self, agent: str, joint: JointState) -> bool:
+        """Whether ``joint`` lies in ``X^agent_sync``."""
+        rule = self.sync_rule(agent)
+        if not rule:
+            return True
+        node = joint[self.index(agent)].node
+        for clause in rule:
+            if isinstance(clause, AtRegion):
+                if node in clause.nodes:
+                    return True
+            elif joint[self.index(clause.agent)].node == node:
+                return True
+        return False
+
+    # -- tasks ----------------------------------------------------------------------------
+    def site(self, site_id: str) -> TaskSite:
+        try:
+            return self._sites[site_id]
+        except KeyError:
+            raise ModelError(f"unknown task site {site_id!r}") from None
+
+    @property
+    def all_sites(self) -> tuple[TaskSite, ...]:
+        """Every site that is ever part of the assignment, in order of appearance."""
+        return tuple(self._sites.values())
+
+    def site_active(self, site_id: str, step: int) -> bool:
+        """Whether the site is in the assignment at ``step`` (updates of ``step`` applied)."""
+        removed = self._removed.get(site_id)
+        return self._added[site_id] <= step and (removed is None or step < removed)
+
+    def sites_at(self, step: int) -> tuple[TaskSite, ...]:
+        """``Ξ`` at ``step``, before confirmed sites are taken out."""
+        return tuple(s for s in self._sites.values() if self.site_active(s.id, step))
+
+    def required_sites(self) -> tuple[TaskSite, ...]:
+        """Sites ever required and never removed: what task time waits for."""
+        return tuple(s for s in self._sites.values() if s.id not in self._removed)
+
+    def site_added_at(self, site_id: str) -> int:
+        return self._added[site_id]
+
+    def updates_after(self, step: int) -> bool:
+        """Whether any task update happens at a step after ``step``."""
+        return any(u.step > step and (u.add or u.remove) for u in self.task_updates)
+
+    def additions_after(self, step: int) -> bool:
+        """Whether any site is added at a step after ``step`` (Theorem 2, condition 1)."""
+        return any(u.step > step and u.add for u in self.task_updates)
