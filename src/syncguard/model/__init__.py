@@ -17,6 +17,7 @@ from syncguard.model.exceptions import (
 )
 from syncguard.model.graph import Graph
 from syncguard.model.mission import Mission, PlannerConfig
+from syncguard.model.planning import PlanRequest, PlanResponse
 from syncguard.model.plans import next_sync_step, sync_steps, validate_joint_plan
 from syncguard.model.recovery import (
     Recovery,
@@ -57,6 +58,8 @@ __all__ = [
     "ModelError",
     "NoPlanError",
     "PlanError",
+    "PlanRequest",
+    "PlanResponse",
     "PlannerConfig",
     "Problem",
     "Recharge",
