@@ -1,0 +1,17 @@
+"""The scenario file format (``format: syncguard/1``, DESIGN §6).
+
+Load and validate scenario files with located errors, and get the format's JSON Schema.
+"""
+
+from syncguard.scenario.document import CheckSpec, Scenario
+from syncguard.scenario.loader import load_scenario, parse_scenario
+from syncguard.scenario.schema import FORMAT, scenario_json_schema
+
+__all__ = [
+    "FORMAT",
+    "CheckSpec",
+    "Scenario",
+    "load_scenario",
+    "parse_scenario",
+    "scenario_json_schema",
+]

@@ -1,0 +1,463 @@
+"""Semantic checks of a scenario document: names that must exist, context-dependent ranges.
+
+The checks run on the plain data of the located document after pydantic validated its shape.
+A part of the document that failed shape validation is skipped (its problem is already
+reported), so every remaining problem of a file is found in one pass.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+from typing import Any, TypeGuard
+
+from syncguard.model.exceptions import Problem
+from syncguard.scenario.yaml_nodes import LocatedDocument, Path, format_path
+
+MAX_GRID_NODES = 250_000
+"""Largest grid accepted (width × height); bigger ones are almost surely typos."""
+
+_MISSING = object()
+
+
+def is_int(value: object) -> TypeGuard[int]:
+    """Whether ``value`` is an integer and not a boolean."""
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _suggest(name: str, known: Iterable[str]) -> str:
+    close = difflib.get_close_matches(name, list(known), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+class SemanticChecker:
+    """Collects located semantic problems of one document.
+
+    Parameters
+    ----------
+    doc
+        The located document (its top level is a mapping).
+    filename
+        Used in problems.
+    bad
+        Paths where shape validation failed.
+    """
+
+    def __init__(self, doc: LocatedDocument, filename: str, bad: set[Path]) -> None:
+        self.doc = doc
+        self.filename = filename
+        self.bad = bad
+        self.problems: list[Problem] = []
+        self.horizon: int | None = None
+        self.node_names: set[str] | None = None
+        self.regions: dict[str, set[str]] = {}
+        self.region_names: set[str] | None = None
+        self.agent_names: list[str] = []
+        self.agent_nodes: dict[str, set[str] | None] = {}
+        self.agent_energy: dict[str, bool] = {}
+
+    # -- helpers --------------------------------------------------------------------------
+    def get(self, path: Path) -> Any:
+        value: Any = self.doc.data
+        for elem in path:
+            if isinstance(value, list):
+                if not (isinstance(elem, int) and 0 <= elem < len(value)):
+                    return _MISSING
+                value = value[elem]
+            elif isinstance(value, dict) and elem in value:
+                value = value[elem]
+            else:
+                return _MISSING
+        return value
+
+    def ok(self, path: Path) -> bool:
+        """Whether shape validation found nothing wrong at, above or below ``path``."""
+        n = len(path)
+        return not any(b[:n] == path or path[: len(b)] == b for b in self.bad)
+
+    def error(self, path: Path, message: str, *, at_key: bool = False) -> None:
+        line, col = self.doc.key_position(path) if at_key else self.doc.value_position(path)
+        self.problems.append(Problem(self.filename, line, col, format_path(path), message))
+
+    def node_ref(self, path: Path, name: Any) -> bool:
+        """Report an unknown node; return whether the name is known (or cannot be checked)."""
+        if self.node_names is None or not isinstance(name, str) or name in self.node_names:
+            return True
+        self.error(path, f"unknown node {name!r}{_suggest(name, self.node_names)}")
+        return False
+
+    def region_ref(self, path: Path, name: Any) -> bool:
+        if self.region_names is None or not isinstance(name, str) or name in self.region_names:
+            return True
+        known = sorted(self.region_names)
+        hint = _suggest(name, known) or (
+            f" (regions: {', '.join(known)})" if known else " (graph.regions defines none)"
+        )
+        self.error(path, f"unknown region {name!r}{hint}")
+        return False
+
+    def agent_ref(self, path: Path, name: Any, *, at_key: bool = False) -> bool:
+        if not isinstance(name, str) or not self.agent_names or name in self.agent_names:
+            return True
+        self.error(path, f"unknown agent {name!r}{_suggest(name, self.agent_names)}", at_key=at_key)
+        return False
+
+    def step_in(self, path: Path, step: Any, low: int, what: str = "") -> bool:
+        """Report a step outside ``low..horizon``."""
+        if not is_int(step) or self.horizon is None:
+            return True
+        if low <= step <= self.horizon:
+            return True
+        self.error(path, f"step {step} is outside {low}..{self.horizon} (the horizon){what}")
+        return False
+
+    # -- the checks -----------------------------------------------------------------------
+    def run(self) -> list[Problem]:
+        """Run every check and return the problems found."""
+        horizon = self.get(("horizon",))
+        if is_int(horizon) and self.ok(("horizon",)):
+            self.horizon = horizon
+        self.check_graph()
+        self.check_agents()
+        self.check_sync()
+        self.check_tasks()
+        self.check_disturbances()
+        self.check_checks()
+        return self.problems
+
+    def check_graph(self) -> None:
+        graph = self.get(("graph",))
+        if not isinstance(graph, dict):
+            return
+        grid = graph.get("grid")
+        nodes = graph.get("nodes")
+        if grid is not None and nodes is not None:
+            self.error(("graph", "nodes"), "give either grid or nodes, not both", at_key=True)
+        elif grid is None and nodes is None:
+            self.error(
+                ("graph",),
+                "needs either grid: {width, height} or nodes: {NAME: [x, y], ...}",
+                at_key=True,
+            )
+        elif grid is not None:
+            if graph.get("edges") is not None:
+                self.error(
+                    ("graph", "edges"),
+                    "a grid has its own 4-neighbour edges; use nodes: to list edges yourself",
+                    at_key=True,
+                )
+            if self.ok(("graph", "grid")) and isinstance(grid, dict):
+                width, height = grid.get("width"), grid.get("height")
+                if is_int(width) and is_int(height):
+                    if width * height > MAX_GRID_NODES:
+                        self.error(
+                            ("graph", "grid"),
+                            f"a {width}x{height} grid is too large "
+                            f"(at most {MAX_GRID_NODES} nodes)",
+                        )
+                    else:
+                        self.node_names = {f"{x},{y}" for y in range(height) for x in range(width)}
+        elif isinstance(nodes, dict):
+            self.node_names = {k for k in nodes if isinstance(k, str)}
+            if not nodes:
+                self.error(("graph", "nodes"), "needs at least one node")
+        edges = graph.get("edges")
+        if isinstance(edges, list) and grid is None:
+            for i, edge in enumerate(edges):
+                if not isinstance(edge, list):
+                    continue
+                for j, end in enumerate(edge):
+                    self.node_ref(("graph", "edges", i, j), end)
+                if len(edge) == 2 and isinstance(edge[0], str) and edge[0] == edge[1]:
+                    self.error(
+                        ("graph", "edges", i), f"self-loop on {edge[0]!r} (waiting needs no edge)"
+                    )
+        regions = graph.get("regions")
+        if isinstance(regions, dict):
+            self.region_names = {k for k in regions if isinstance(k, str)}
+            for name, members in regions.items():
+                if not isinstance(name, str) or not isinstance(members, list):
+                    continue
+                for j, member in enumerate(members):
+                    self.node_ref(("graph", "regions", name, j), member)
+                self.regions[name] = {m for m in members if isinstance(m, str)}
+        elif self.ok(("graph", "regions")):
+            self.region_names = set()
+
+    def check_agents(self) -> None:
+        agents = self.get(("agents",))
+        if not isinstance(agents, dict):
+            return
+        self.agent_names = [k for k in agents if isinstance(k, str)]
+        for name, spec in agents.items():
+            if not isinstance(name, str) or not isinstance(spec, dict):
+                continue
+            path: Path = ("agents", name)
+            allowed = set(self.node_names) if self.node_names is not None else None
+            region = spec.get("nodes")
+            if isinstance(region, str) and self.region_ref((*path, "nodes"), region):
+                allowed = self.regions.get(region)
+            self.agent_nodes[name] = allowed
+            start = spec.get("start")
+            if (
+                isinstance(start, str)
+                and self.node_ref((*path, "start"), start)
+                and allowed is not None
+                and start not in allowed
+            ):
+                self.error(
+                    (*path, "start"),
+                    f"start node {start!r} is not among the agent's nodes (region {region!r})",
+                )
+            energy = spec.get("energy")
+            self.agent_energy[name] = isinstance(energy, dict)
+            if isinstance(energy, dict):
+                self.check_energy((*path, "energy"), name, energy)
+
+    def check_energy(self, path: Path, agent: str, energy: dict[Any, Any]) -> None:
+        capacity, initial = energy.get("capacity"), energy.get("initial")
+        if is_int(capacity) and is_int(initial) and initial > capacity:
+            self.error((*path, "initial"), f"initial {initial} is above the capacity {capacity}")
+        recharge = energy.get("recharge")
+        if not isinstance(recharge, dict):
+            return
+        rpath: Path = (*path, "recharge")
+        at = recharge.get("at")
+        self.region_ref((*rpath, "at"), at)
+        partners = recharge.get("with")
+        if isinstance(partners, list):
+            seen: set[str] = set()
+            for j, partner in enumerate(partners):
+                if not isinstance(partner, str):
+                    continue
+                if partner == agent:
+                    self.error((*rpath, "with", j), "an agent cannot recharge with itself")
+                elif partner in seen:
+                    self.error((*rpath, "with", j), f"agent {partner!r} is listed twice")
+                else:
+                    self.agent_ref((*rpath, "with", j), partner)
+                seen.add(partner)
+        if at is None and not partners and self.ok(rpath):
+            self.error(rpath, "needs at: REGION and/or with: [AGENTS]", at_key=True)
+
+    def check_sync(self) -> None:
+        sync = self.get(("sync",))
+        if not isinstance(sync, dict):
+            return
+        for name, clauses in sync.items():
+            path: Path = ("sync", name)
+            self.agent_ref(path, name, at_key=True)
+            if not isinstance(clauses, list):
+                continue
+            for i, clause in enumerate(clauses):
+                if not isinstance(clause, dict):
+                    continue
+                cpath: Path = (*path, i)
+                at, partner = clause.get("at"), clause.get("with")
+                if at is not None and partner is not None:
+                    self.error(cpath, "a clause has exactly one of at or with (write two clauses)")
+                elif at is None and partner is None and self.ok(cpath):
+                    self.error(cpath, "a clause needs at: REGION or with: AGENT")
+                self.region_ref((*cpath, "at"), at)
+                if isinstance(partner, str) and partner == name:
+                    self.error((*cpath, "with"), "an agent is always with itself")
+                else:
+                    self.agent_ref((*cpath, "with"), partner)
+
+    def _site(self, path: Path, site: Any, step: int, ids: dict[str, tuple[int, Path]]) -> None:
+        if not isinstance(site, dict):
+            return
+        site_id = site.get("id")
+        if isinstance(site_id, str):
+            if site_id in ids:
+                line, _ = self.doc.value_position(ids[site_id][1])
+                self.error((*path, "id"), f"site id {site_id!r} is already used (line {line})")
+            else:
+                ids[site_id] = (step, (*path, "id"))
+        at = site.get("at")
+        if isinstance(at, list):
+            for j, node in enumerate(at):
+                self.node_ref((*path, "at", j), node)
+
+    def check_tasks(self) -> None:
+        ids: dict[str, tuple[int, Path]] = {}
+        tasks = self.get(("tasks",))
+        if isinstance(tasks, list):
+            for i, site in enumerate(tasks):
+                self._site(("tasks", i), site, 0, ids)
+        updates = self.get(("task_updates",))
+        if not isinstance(updates, list):
+            return
+        big = (self.horizon or 0) + 1
+        order = sorted(
+            (u.get("step") if is_int(u.get("step")) else big, i)
+            for i, u in enumerate(updates)
+            if isinstance(u, dict)
+        )
+        for _, i in order:
+            update = updates[i]
+            path: Path = ("task_updates", i)
+            self.step_in((*path, "step"), update.get("step"), 1, " (use tasks: for step 0)")
+            add = update.get("add")
+            if isinstance(add, list):
+                step = update.get("step") if is_int(update.get("step")) else big
+                for j, site in enumerate(add):
+                    self._site((*path, "add", j), site, step, ids)
+        removed: dict[str, int] = {}
+        for _, i in order:
+            update = updates[i]
+            step = update.get("step") if is_int(update.get("step")) else big
+            remove = update.get("remove")
+            if not isinstance(remove, list):
+                continue
+            for j, site_id in enumerate(remove):
+                rpath: Path = ("task_updates", i, "remove", j)
+                if not isinstance(site_id, str):
+                    continue
+                if site_id not in ids:
+                    self.error(rpath, f"unknown site id {site_id!r}{_suggest(site_id, ids)}")
+                elif ids[site_id][0] > step:
+                    self.error(rpath, f"site {site_id!r} is only added at step {ids[site_id][0]}")
+                elif site_id in removed:
+                    self.error(
+                        rpath, f"site {site_id!r} is already removed at step {removed[site_id]}"
+                    )
+                else:
+                    removed[site_id] = step
+
+    def check_disturbances(self) -> None:
+        dist = self.get(("disturbances",))
+        if not isinstance(dist, dict):
+            return
+        env = dist.get("envelope")
+        env_agents: list[str] | None = None
+        window: tuple[int, int] | None = None
+        env_loss: int | None = None
+        max_events: int | None = None
+        if isinstance(env, dict):
+            epath: Path = ("disturbances", "envelope")
+            agents = env.get("agents")
+            if isinstance(agents, list) and self.ok((*epath, "agents")):
+                env_agents = [a for a in agents if isinstance(a, str)]
+                seen: set[str] = set()
+                for j, name in enumerate(env_agents):
+                    if name in seen:
+                        self.error((*epath, "agents", j), f"agent {name!r} is listed twice")
+                    self.agent_ref((*epath, "agents", j), name)
+                    seen.add(name)
+            steps = env.get("steps")
+            if isinstance(steps, list) and self.ok((*epath, "steps")) and len(steps) == 2:
+                first, last = steps
+                in_range = all(
+                    self.step_in((*epath, "steps", j), s, 1, " (disturbances start at step 1)")
+                    for j, s in enumerate(steps)
+                )
+                if first > last:
+                    self.error((*epath, "steps"), f"first step {first} is after last step {last}")
+                elif in_range:
+                    window = (first, last)
+            most = env.get("energy_loss", 0)
+            env_loss = most if is_int(most) and self.ok((*epath, "energy_loss")) else None
+            events = env.get("max_events", 1)
+            max_events = events if is_int(events) and self.ok((*epath, "max_events")) else None
+        schedule = dist.get("schedule")
+        if not isinstance(schedule, list) or not schedule:
+            return
+        if env is None:
+            self.error(
+                ("disturbances", "schedule"),
+                "a schedule needs disturbances.envelope (events must lie inside it)",
+                at_key=True,
+            )
+            return
+        seen_events: dict[tuple[str, int], int] = {}
+        for i, event in enumerate(schedule):
+            if not isinstance(event, dict):
+                continue
+            path: Path = ("disturbances", "schedule", i)
+            agent: Any = event.get("agent")
+            step: Any = event.get("step")
+            to: Any = event.get("to")
+            loss: Any = event.get("energy_loss", 0)
+            known_agent = isinstance(agent, str) and self.agent_ref((*path, "agent"), agent)
+            if known_agent and env_agents is not None and agent not in env_agents:
+                self.error(
+                    (*path, "agent"),
+                    f"agent {agent!r} is not among the envelope's agents {env_agents}",
+                )
+            if self.step_in((*path, "step"), step, 1, " (disturbances start at step 1)") and (
+                window is not None and is_int(step) and not window[0] <= step <= window[1]
+            ):
+                self.error(
+                    (*path, "step"),
+                    f"step {step} is outside the envelope's steps [{window[0]}, {window[1]}]",
+                )
+            if isinstance(to, str) and self.node_ref((*path, "to"), to) and known_agent:
+                allowed = self.agent_nodes.get(agent) if isinstance(agent, str) else None
+                if allowed is not None and to not in allowed:
+                    self.error((*path, "to"), f"node {to!r} is not among {agent}'s nodes")
+            if is_int(loss):
+                if env_loss is not None and loss > env_loss:
+                    self.error(
+                        (*path, "energy_loss"),
+                        f"energy_loss {loss} is above the envelope's energy_loss {env_loss}",
+                    )
+                if loss > 0 and isinstance(agent, str) and not self.agent_energy.get(agent, True):
+                    self.error((*path, "energy_loss"), f"agent {agent!r} has no energy")
+                if loss == 0 and to is None and self.ok(path):
+                    self.error(path, "the event changes nothing: give to: NODE or energy_loss")
+            if isinstance(agent, str) and is_int(step):
+                if (agent, step) in seen_events:
+                    self.error(
+                        path,
+                        f"a second event for {agent!r} at step {step} "
+                        "(at most one per agent and step)",
+                    )
+                seen_events[(agent, step)] = i
+        if max_events is not None and len(schedule) > max_events:
+            self.error(
+                ("disturbances", "schedule", max_events),
+                f"more events ({len(schedule)}) than the envelope's max_events ({max_events})",
+            )
+
+    def check_checks(self) -> None:
+        checks = self.get(("check",))
+        if not isinstance(checks, list):
+            return
+        for i, entry in enumerate(checks):
+            if not isinstance(entry, dict):
+                continue
+            path: Path = ("check", i)
+            prop = entry.get("property")
+            agent = entry.get("agent")
+            if agent is not None:
+                self.agent_ref((*path, "agent"), agent)
+            if not isinstance(prop, str) or not self.ok((*path, "property")):
+                continue
+            if prop in ("sync", "satisfaction") and agent is None:
+                self.error(path, f"property {prop} needs agent: NAME")
+            if prop in ("plan", "theorem1", "theorem2") and agent is not None:
+                self.error((*path, "agent"), f"property {prop} takes no agent", at_key=True)
+            max_steps = entry.get("max_steps")
+            until_sync = entry.get("until_sync") is True
+            if prop == "recoverability":
+                if max_steps is not None and until_sync:
+                    self.error(path, "give max_steps or until_sync: true, not both")
+                elif max_steps is None and not until_sync and self.ok(path):
+                    self.error(path, "recoverability needs max_steps: N or until_sync: true")
+            else:
+                for key, given in (
+                    ("max_steps", max_steps is not None),
+                    ("until_sync", until_sync),
+                ):
+                    if given:
+                        self.error(
+                            (*path, key), f"{key} only applies to recoverability", at_key=True
+                        )
+            if entry.get("assume") is not None and prop in ("plan", "recoverability"):
+                self.error(
+                    (*path, "assume"), f"property {prop} has no hypothesis to drop", at_key=True
+                )
+            start = entry.get("from")
+            if is_int(start) and self.horizon is not None and start > self.horizon:
+                self.error((*path, "from"), f"from {start} is outside 0..{self.horizon}")

@@ -1,0 +1,157 @@
+"""Loading a scenario file: safe YAML, shape validation, semantic checks, the model mission.
+
+Every problem of a file is collected and raised at once as a
+:class:`~syncguard.model.ScenarioError`; nothing in the file is executed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+
+from pydantic import ValidationError
+
+from syncguard.model.exceptions import ModelError, Problem, ScenarioError
+from syncguard.scenario.build import build_checks, build_mission
+from syncguard.scenario.checks import SemanticChecker
+from syncguard.scenario.document import Scenario
+from syncguard.scenario.errors import describe, pydantic_problems
+from syncguard.scenario.schema import FORMAT, ScenarioSpec
+from syncguard.scenario.yaml_nodes import LocatedDocument, compose_located
+
+_VERSION = re.compile(r"^syncguard/(\d+)$")
+
+
+def _check_format(doc: LocatedDocument, filename: str) -> tuple[list[Problem], bool]:
+    """Problems with the ``format`` key, and whether reading may go on."""
+    data = doc.data
+    assert isinstance(data, dict)
+    if "format" not in data:
+        return [
+            Problem(filename, 1, 1, "format", f"missing required key 'format' (use {FORMAT})")
+        ], True
+    value = data["format"]
+    line, col = doc.value_position(("format",))
+    if value == FORMAT:
+        return [], True
+    match = _VERSION.match(value) if isinstance(value, str) else None
+    if match and int(match.group(1)) > 1:
+        message = f"unsupported format version {value!r}: this syncguard reads {FORMAT} only"
+        return [Problem(filename, line, col, "format", message)], False
+    message = f"must be {FORMAT!r}, not {describe(value)}"
+    return [Problem(filename, line, col, "format", message)], match is not None
+
+
+def _sorted(problems: list[Problem]) -> list[Problem]:
+    unique = list(dict.fromkeys(problems))
+    return sorted(unique, key=lambda p: (p.line, p.column))
+
+
+def _parse(text: str, filename: str, sha256: str) -> Scenario:
+    doc, problems = compose_located(text, filename)
+    if doc is None:
+        raise ScenarioError(problems)
+    if not isinstance(doc.data, dict):
+        line, col = doc.value_position(())
+        problems.append(
+            Problem(
+                filename,
+                line,
+                col,
+                "",
+                f"the top level must be a mapping of scenario keys, not {describe(doc.data)}",
+            )
+        )
+        raise ScenarioError(problems)
+    format_problems, go_on = _check_format(doc, filename)
+    problems.extend(format_problems)
+    if not go_on:
+        raise ScenarioError(_sorted(problems))
+    spec: ScenarioSpec | None = None
+    bad: set[tuple[str | int, ...]] = set()
+    try:
+        spec = ScenarioSpec.model_validate(doc.data)
+    except ValidationError as exc:
+        errors = [e for e in exc.errors(include_url=False) if tuple(e["loc"])[:1] != ("format",)]
+        shape, bad = pydantic_problems(ScenarioSpec, errors, doc, filename)
+        problems.extend(shape)
+        bad.add(("format",))
+    problems.extend(SemanticChecker(doc, filename, bad).run())
+    if problems or spec is None:
+        raise ScenarioError(_sorted(problems))
+    try:
+        mission = build_mission(spec)
+    except ModelError as exc:
+        # The semantic checks should have caught it; still report it located, never raw.
+        raise ScenarioError([Problem(filename, 1, 1, "", f"inconsistent scenario: {exc}")]) from exc
+    return Scenario(
+        mission=mission,
+        checks=build_checks(spec, doc),
+        path=filename,
+        sha256=sha256,
+        text=text,
+    )
+
+
+def parse_scenario(text: str, filename: str = "<string>") -> Scenario:
+    """Parse and validate scenario text.
+
+    Parameters
+    ----------
+    text
+        The YAML source of a ``format: syncguard/1`` scenario.
+    filename
+        The name used in problems and stored as :attr:`Scenario.path`.
+
+    Returns
+    -------
+    Scenario
+        The mission, the ``check:`` entries, and the text with its SHA-256 (of its UTF-8 bytes).
+
+    Raises
+    ------
+    syncguard.model.ScenarioError
+        With every located problem found (syntax, unknown or duplicate keys, types, ranges,
+        dangling names, disturbances outside the envelope, ...).
+    """
+    return _parse(text, filename, hashlib.sha256(text.encode("utf-8")).hexdigest())
+
+
+def load_scenario(path: str | os.PathLike[str]) -> Scenario:
+    """Read, parse and validate a scenario file.
+
+    Parameters
+    ----------
+    path
+        The file to read (UTF-8, an optional byte-order mark is ignored).
+
+    Returns
+    -------
+    Scenario
+        As :func:`parse_scenario`; :attr:`Scenario.sha256` is of the file's bytes.
+
+    Raises
+    ------
+    syncguard.model.ScenarioError
+        As :func:`parse_scenario`; a file that cannot be read or is not UTF-8 gives one
+        problem at line 0.
+    """
+    filename = os.fspath(path)
+    try:
+        with open(filename, "rb") as handle:
+            raw = handle.read()
+    except FileNotFoundError:
+        raise ScenarioError([Problem(filename, 0, 0, "", "no such file")]) from None
+    except IsADirectoryError:
+        raise ScenarioError([Problem(filename, 0, 0, "", "is a directory, not a file")]) from None
+    except OSError as exc:
+        raise ScenarioError(
+            [Problem(filename, 0, 0, "", f"cannot read: {exc.strerror or exc}")]
+        ) from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        message = f"not UTF-8 text (invalid byte at offset {exc.start})"
+        raise ScenarioError([Problem(filename, 0, 0, "", message)]) from None
+    return _parse(text, filename, hashlib.sha256(raw).hexdigest())
