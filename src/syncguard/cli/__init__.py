@@ -1,0 +1,1 @@
+"""syncguard.cli."""

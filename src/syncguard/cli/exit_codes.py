@@ -1,0 +1,14 @@
+"""Exit codes of the ``syncguard`` command (DESIGN §8)."""
+
+OK = 0
+"""Every checked property holds (or: every file is valid)."""
+VIOLATED = 1
+"""A property is violated, or a verdict differs from its ``expect``."""
+BAD_INPUT = 2
+"""Bad input or usage; the message locates it."""
+UNKNOWN = 3
+"""No violation, but some verdict is ``unknown``."""
+INTERNAL = 4
+"""Internal error: a bug in syncguard."""
+INTERRUPTED = 130
+"""Interrupted (Ctrl-C)."""
