@@ -23,9 +23,9 @@ from syncguard.scenario import load_scenario
 
 SCENARIO = Path(__file__).parents[1] / "case_studies" / "fig2_demo" / "scenario.yaml"
 
-G = "0,1 0,1 1,1 1,1 1,1 1,1 2,1 3,1 4,1 4,1 4,1 4,1 4,1".split()
-A1 = "0,1 0,2 0,2 1,2 1,1 1,1 2,1 3,1 4,1 4,2 4,1 4,1 4,1".split()
-A2 = "0,1 1,1 1,1 1,0 1,1 1,1 2,1 3,1 4,1 5,1 5,0 5,1 5,1".split()
+G = ["0,1", "0,1", "1,1", "1,1", "1,1", "1,1", "2,1", "3,1", "4,1", "4,1", "4,1", "4,1", "4,1"]
+A1 = ["0,1", "0,2", "0,2", "1,2", "1,1", "1,1", "2,1", "3,1", "4,1", "4,2", "4,1", "4,1", "4,1"]
+A2 = ["0,1", "1,1", "1,1", "1,0", "1,1", "1,1", "2,1", "3,1", "4,1", "5,1", "5,0", "5,1", "5,1"]
 # Energies worked out from DESIGN §2 (capacity 8, move 1, wait 1, +3 for a wait at a depot or
 # on G when G is there at both ends, capped at 8). A2's wait at 1,1 in step 2 pays 1: G was
 # still at 0,1 at step 1. Both UAVs recharge on G at step 5 (+3) and A1 again at 4,1.
