@@ -1,1 +1,16 @@
-"""syncguard.planner."""
+"""The constraint solver 𝒪 and Algorithms 1 and 3 (DESIGN §4)."""
+
+from syncguard.planner.algorithms import planning_problem
+from syncguard.planner.oracle import Infeasible, Result, Solution, SolveStats, Unknown, solve
+from syncguard.planner.planner import SyncPlanner
+
+__all__ = [
+    "Infeasible",
+    "Result",
+    "Solution",
+    "SolveStats",
+    "SyncPlanner",
+    "Unknown",
+    "planning_problem",
+    "solve",
+]

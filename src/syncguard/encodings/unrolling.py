@@ -1,0 +1,381 @@
+"""The bounded unrolling of a planning problem as a Boolean/pseudo-Boolean formula.
+
+This module produces *data* — SMT-LIB text plus the maps needed to read a model back — and
+never calls a solver (as python-sat's encodings). The choices are measured (DESIGN §9,
+benchmarks/RESULTS.md):
+
+- positions are one-hot Booleans ``p{i}_{t}_{v}`` with a pseudo-Boolean exactly-one per agent
+  and step, declared only for nodes the agent can reach by step ``t`` (domain pruning: a frozen
+  prefix pins the domain to one node);
+- energy is order-encoded: ``e{i}_{t}_{j}`` means "energy at step t is at least j", so the
+  transition rules of DESIGN §2 (move cost, wait cost, recharge capped at C, no transition below
+  0) become short clauses and the whole formula stays propositional;
+- the text is built as plain strings and parsed once by the back end: building terms through
+  the Python API costs more than solving them.
+
+Constraint groups that an explanation may name — a site, a frozen prefix, a sync requirement,
+a makespan or energy bound — are guarded by assumption literals ``g{n}``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from syncguard.model import Agent, AtRegion, WithAgent, next_nodes
+from syncguard.model.constraints import PlanningProblem
+
+Lit = str
+"""A literal in SMT-LIB syntax: ``name``, ``(not name)``, ``true`` or ``false``."""
+
+
+def _neg(lit: Lit) -> Lit:
+    if lit == "true":
+        return "false"
+    if lit == "false":
+        return "true"
+    if lit.startswith("(not "):
+        return lit[5:-1]
+    return f"(not {lit})"
+
+
+@dataclass
+class Group:
+    """A named, removable constraint group: its guard literal and its label for people."""
+
+    guard: str
+    label: str
+
+
+@dataclass
+class Unrolling:
+    """The formula for one :class:`PlanningProblem`.
+
+    Attributes
+    ----------
+    text
+        SMT-LIB declarations and assertions (the hard part and every guarded group).
+    groups
+        Guard name → group, for explaining an unsatisfiable core.
+    domains
+        ``domains[i][t - k]``: node indices agent ``i`` may occupy at step ``t``.
+    """
+
+    problem: PlanningProblem
+    pin_frozen: bool = True
+    text: str = ""
+    groups: dict[str, Group] = field(default_factory=dict)
+    domains: list[list[tuple[int, ...]]] = field(default_factory=list)
+    site_guards: list[str] = field(default_factory=list)
+    sync_guards: list[str] = field(default_factory=list)
+    frozen_guards: list[str] = field(default_factory=list)
+    _lines: list[str] = field(default_factory=list, repr=False)
+    _guards: int = 0
+    site_steps: list[list[tuple[int, str]]] = field(default_factory=list, repr=False)
+    """Per site, ``(step, literal)``: the literal implies an allowed agent is on it."""
+    _spend_terms: list[tuple[int, Lit]] = field(default_factory=list, repr=False)
+
+    # -- public ---------------------------------------------------------------------------
+    def build(self) -> Unrolling:
+        """Emit the whole formula (idempotent: call once)."""
+        p = self.problem
+        m = p.mission
+        self._domains()
+        for i, agent in enumerate(m.agents):
+            self._positions(i, agent)
+            if agent.energy is not None:
+                self._energy(i, agent)
+        for i, agent in enumerate(m.agents):
+            if agent.energy is not None and agent.energy.recharge is not None:
+                self._charging(i, agent)
+        self._sites()
+        self._frozen()
+        self._sync()
+        self.text = "\n".join(self._lines)
+        self._lines = []
+        return self
+
+    @property
+    def first(self) -> int:
+        return self.problem.step
+
+    @property
+    def horizon(self) -> int:
+        return self.problem.mission.horizon
+
+    def pos(self, i: int, t: int, v: int) -> str:
+        return f"p{i}_{t}_{v}"
+
+    def energy_bit(self, i: int, t: int, j: int) -> Lit:
+        """``e_i(t) >= j`` as a literal (constants outside ``1..C``)."""
+        energy = self.problem.mission.agents[i].energy
+        assert energy is not None
+        if j <= 0:
+            return "true"
+        if j > energy.capacity:
+            return "false"
+        return f"e{i}_{t}_{j}"
+
+    def makespan_bound(self, bound: int) -> tuple[str, str]:
+        """A guard and the assertions "every site is visited by step ``bound``"."""
+        guard = self._new_guard(f"makespan {bound}")
+        lines = [f"(declare-const {guard} Bool)"]
+        for steps in self.site_steps:
+            lits = [lit for t, lit in steps if t <= bound]
+            lines.append(_clause([_neg(guard), *lits]))
+        return guard, "\n".join(lines)
+
+    def energy_bound(self, bound: int) -> tuple[str, str]:
+        """A guard and the assertion "total energy spent is at most ``bound``"."""
+        guard = self._new_guard(f"energy {bound}")
+        lines = [f"(declare-const {guard} Bool)"]
+        if self._spend_terms:
+            coeffs = " ".join(str(c) for c, _ in self._spend_terms)
+            lits = " ".join(lit for _, lit in self._spend_terms)
+            lines.append(f"(assert (=> {guard} ((_ pble {bound} {coeffs}) {lits})))")
+        return guard, "\n".join(lines)
+
+    # -- domains --------------------------------------------------------------------------
+    def _domains(self) -> None:
+        p = self.problem
+        m = p.mission
+        g = m.graph
+        frozen = {phi.agent: phi for phi in p.frozen} if self.pin_frozen else {}
+        for i, agent in enumerate(m.agents):
+            layers: list[tuple[int, ...]] = []
+            current = {p.start[i].node}
+            phi = frozen.get(agent.name)
+            for t in range(p.step, m.horizon + 1):
+                if phi is not None and phi.first <= t <= phi.last:
+                    current = {phi.states[t - phi.first].node}
+                layers.append(tuple(sorted(g.index(v) for v in current)))
+                current = {u for v in current for u in next_nodes(agent, g, v)}
+            self.domains.append(layers)
+
+    def _dom(self, i: int, t: int) -> tuple[int, ...]:
+        return self.domains[i][t - self.first]
+
+    # -- positions ------------------------------------------------------------------------
+    def _positions(self, i: int, agent: Agent) -> None:
+        m = self.problem.mission
+        g = m.graph
+        out = self._lines
+        names = g.nodes
+        for t in range(self.first, self.horizon + 1):
+            dom = self._dom(i, t)
+            for v in dom:
+                out.append(f"(declare-const p{i}_{t}_{v} Bool)")
+            if len(dom) == 1:
+                out.append(f"(assert p{i}_{t}_{dom[0]})")
+            else:
+                ones = " ".join("1" for _ in dom)
+                vs = " ".join(f"p{i}_{t}_{v}" for v in dom)
+                out.append(f"(assert ((_ pbeq 1 {ones}) {vs}))")
+        start = g.index(self.problem.start[i].node)
+        out.append(f"(assert p{i}_{self.first}_{start})")
+        for t in range(self.first, self.horizon):
+            nxt = set(self._dom(i, t + 1))
+            for v in self._dom(i, t):
+                succ = [g.index(u) for u in next_nodes(agent, g, names[v])]
+                lits = [f"p{i}_{t + 1}_{u}" for u in succ if u in nxt]
+                out.append(_clause([f"(not p{i}_{t}_{v})", *lits]))
+
+    # -- energy ---------------------------------------------------------------------------
+    def _energy(self, i: int, agent: Agent) -> None:
+        """Order-encoded energy with the exact transition rules of DESIGN §2."""
+        energy = agent.energy
+        assert energy is not None
+        out = self._lines
+        cap = energy.capacity
+        mc, wc = energy.move_cost, energy.wait_cost
+        rate = energy.recharge.rate if energy.recharge is not None else 0
+        charges = energy.recharge is not None
+        for t in range(self.first, self.horizon + 1):
+            for j in range(1, cap + 1):
+                out.append(f"(declare-const e{i}_{t}_{j} Bool)")
+            for j in range(1, cap):
+                out.append(_clause([f"(not e{i}_{t}_{j + 1})", f"e{i}_{t}_{j}"]))
+        level = self.problem.start[i].energy
+        assert level is not None
+        for j in range(1, cap + 1):
+            bit = f"e{i}_{self.first}_{j}"
+            out.append(f"(assert {bit})" if j <= level else f"(assert (not {bit}))")
+        for t in range(self.first, self.horizon):
+            w = f"w{i}_{t}"
+            c = f"c{i}_{t}"
+            out.append(f"(declare-const {w} Bool)")
+            if charges:
+                out.append(f"(declare-const {c} Bool)")
+                out.append(_clause([f"(not {c})", w]))
+            # w ⇔ the agent stays put during t → t+1
+            nxt = set(self._dom(i, t + 1))
+            for v in self._dom(i, t):
+                here = f"p{i}_{t}_{v}"
+                if v in nxt:
+                    there = f"p{i}_{t + 1}_{v}"
+                    out.append(_clause([f"(not {here})", f"(not {there})", w]))
+                    out.append(_clause([f"(not {here})", there, f"(not {w})"]))
+                else:
+                    out.append(_clause([f"(not {here})", f"(not {w})"]))
+            plain = [w, f"(not {c})"] if charges else [w]  # conjunction: a wait that pays
+            for j in range(1, cap + 1):
+                after = f"e{i}_{t + 1}_{j}"
+                _iff_under(out, [_neg(w)], after, self.energy_bit(i, t, j + mc))
+                _iff_under(out, plain, after, self.energy_bit(i, t, j + wc))
+                if charges:
+                    _iff_under(out, [c], after, self.energy_bit(i, t, j - rate))
+            # no transition below 0
+            out.append(_clause([w, self.energy_bit(i, t, mc)]))
+            out.append(_clause([*(_neg(x) for x in plain), self.energy_bit(i, t, wc)]))
+            if mc:
+                self._spend_terms.append((mc, f"(not {w})"))
+            if wc:
+                if charges:
+                    pw = f"x{i}_{t}"
+                    out.append(f"(declare-const {pw} Bool)")
+                    out.append(_clause([f"(not {w})", c, pw]))
+                    self._spend_terms.append((wc, pw))
+                else:
+                    self._spend_terms.append((wc, w))
+
+    def _charging(self, i: int, agent: Agent) -> None:
+        """``c{i}_{t}`` ⇔ a wait at a static recharge node or with a partner at both ends."""
+        m = self.problem.mission
+        g = m.graph
+        energy = agent.energy
+        assert energy is not None and energy.recharge is not None
+        out = self._lines
+        static = {g.index(v) for v in energy.recharge.at}
+        partners = [m.index(a) for a in energy.recharge.with_agents]
+        for t in range(self.first, self.horizon):
+            c, w = f"c{i}_{t}", f"w{i}_{t}"
+            stay = set(self._dom(i, t)) & set(self._dom(i, t + 1))
+            reasons: list[str] = []
+            for v in sorted(stay & static):
+                here = f"p{i}_{t}_{v}"
+                out.append(_clause([f"(not {here})", f"(not {w})", c]))
+                reasons.append(here)
+            for j in partners:
+                both = stay & set(self._dom(j, t)) & set(self._dom(j, t + 1))
+                for v in sorted(both - static):
+                    q = f"q{i}_{j}_{t}_{v}"
+                    conj = [
+                        f"p{i}_{t}_{v}",
+                        f"p{i}_{t + 1}_{v}",
+                        f"p{j}_{t}_{v}",
+                        f"p{j}_{t + 1}_{v}",
+                    ]
+                    out.append(f"(declare-const {q} Bool)")
+                    for lit in conj:
+                        out.append(_clause([f"(not {q})", lit]))
+                    out.append(_clause([q, *(_neg(lit) for lit in conj)]))
+                    out.append(_clause([f"(not {q})", c]))
+                    reasons.append(q)
+            out.append(_clause([f"(not {c})", *reasons]))
+
+    # -- sites, Φ, Ψ ----------------------------------------------------------------------
+    def _sites(self) -> None:
+        p = self.problem
+        m = p.mission
+        g = m.graph
+        out = self._lines
+        for n, site in enumerate(p.sites):
+            nodes = {g.index(v) for v in site.nodes}
+            steps: list[tuple[int, str]] = []
+            for t in range(self.first, self.horizon + 1):
+                lits = [
+                    f"p{i}_{t}_{v}"
+                    for i, agent in enumerate(m.agents)
+                    if site.kinds is None or agent.kind in site.kinds
+                    for v in self._dom(i, t)
+                    if v in nodes
+                ]
+                if not lits:
+                    continue
+                a = f"a{n}_{t}"
+                out.append(f"(declare-const {a} Bool)")
+                out.append(_clause([f"(not {a})", *lits]))
+                steps.append((t, a))
+            self.site_steps.append(steps)
+            guard = self._new_guard(f"site {site.id}")
+            out.append(f"(declare-const {guard} Bool)")
+            out.append(_clause([f"(not {guard})", *(a for _, a in steps)]))
+            self.site_guards.append(guard)
+
+    def _frozen(self) -> None:
+        p = self.problem
+        m = p.mission
+        g = m.graph
+        out = self._lines
+        for phi in p.frozen:
+            i = m.index(phi.agent)
+            guard = self._new_guard(phi.label())
+            out.append(f"(declare-const {guard} Bool)")
+            self.frozen_guards.append(guard)
+            agent = m.agents[i]
+            for j, state in enumerate(phi.states):
+                t = phi.first + j
+                v = g.index(state.node)
+                if v not in self._dom(i, t):
+                    out.append(f"(assert (not {guard}))")
+                    continue
+                out.append(_clause([f"(not {guard})", f"p{i}_{t}_{v}"]))
+                if agent.energy is not None and state.energy is not None:
+                    out.append(_clause([f"(not {guard})", self.energy_bit(i, t, state.energy)]))
+                    out.append(
+                        _clause([f"(not {guard})", _neg(self.energy_bit(i, t, state.energy + 1))])
+                    )
+
+    def _sync(self) -> None:
+        p = self.problem
+        m = p.mission
+        g = m.graph
+        out = self._lines
+        for psi in p.sync:
+            i = m.index(psi.agent)
+            t = psi.step
+            guard = self._new_guard(psi.label())
+            out.append(f"(declare-const {guard} Bool)")
+            self.sync_guards.append(guard)
+            options: list[str] = []
+            dom_i = set(self._dom(i, t))
+            for clause in m.sync_rule(psi.agent):
+                if isinstance(clause, AtRegion):
+                    region = {g.index(v) for v in clause.nodes}
+                    options += [f"p{i}_{t}_{v}" for v in sorted(dom_i & region)]
+                elif isinstance(clause, WithAgent):
+                    j = m.index(clause.agent)
+                    for v in sorted(dom_i & set(self._dom(j, t))):
+                        s = f"y{i}_{j}_{t}_{v}"
+                        out.append(f"(declare-const {s} Bool)")
+                        out.append(_clause([f"(not {s})", f"p{i}_{t}_{v}"]))
+                        out.append(_clause([f"(not {s})", f"p{j}_{t}_{v}"]))
+                        options.append(s)
+            out.append(_clause([f"(not {guard})", *options]))
+
+    def _new_guard(self, label: str) -> str:
+        name = f"g{self._guards}"
+        self._guards += 1
+        self.groups[name] = Group(name, label)
+        return name
+
+
+def _clause(lits: list[Lit]) -> str:
+    """An assertion of the disjunction of ``lits`` (constants simplified)."""
+    kept = []
+    for lit in lits:
+        if lit == "true":
+            return ""
+        if lit != "false":
+            kept.append(lit)
+    if not kept:
+        return "(assert false)"
+    if len(kept) == 1:
+        return f"(assert {kept[0]})"
+    return f"(assert (or {' '.join(kept)}))"
+
+
+def _iff_under(out: list[str], condition: list[Lit], a: Lit, b: Lit) -> None:
+    """Assert ``(∧ condition) → (a ⇔ b)`` as two clauses."""
+    negated = [_neg(x) for x in condition]
+    out.append(_clause([*negated, _neg(a), b]))
+    out.append(_clause([*negated, a, _neg(b)]))

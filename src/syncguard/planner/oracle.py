@@ -1,0 +1,176 @@
+"""The constraint solver 𝒪: an optimal joint plan for a :class:`PlanningProblem`, or why none.
+
+Every plan the encodings return is checked by :func:`syncguard.model.constraints.check_solution`
+(the model's rules, not the encodings') before it is used; one that fails is an internal error.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from syncguard.encodings import Unrolling, Z3Session, decode_plan
+from syncguard.model import InternalError, JointPlan, PlanError
+from syncguard.model.constraints import (
+    PlanningProblem,
+    check_solution,
+    energy_spent,
+    makespan,
+)
+
+
+@dataclass(frozen=True)
+class SolveStats:
+    """What one call of 𝒪 cost: term building, solving, and solver calls."""
+
+    build_seconds: float
+    solve_seconds: float
+    solver_calls: int
+
+
+@dataclass(frozen=True)
+class Solution:
+    """An optimal plan (``optimal`` is false when a budget cut the optimization short)."""
+
+    plan: JointPlan
+    objective: str
+    value: int
+    optimal: bool
+    stats: SolveStats
+
+
+@dataclass(frozen=True)
+class Infeasible:
+    """No plan: the constraint groups of an unsatisfiable core, in people's words."""
+
+    conflict: tuple[str, ...]
+    stats: SolveStats
+
+    def explanation(self, problem: PlanningProblem) -> str:
+        where = f"no plan from step {problem.step} within horizon {problem.mission.horizon}"
+        if not self.conflict:
+            return f"{where}: the start state itself admits no trajectory"
+        return f"{where}: conflict between " + ", ".join(self.conflict)
+
+
+@dataclass(frozen=True)
+class Unknown:
+    """The solver gave no answer (a budget ran out); ``reason`` says why."""
+
+    reason: str
+    stats: SolveStats
+
+
+Result = Solution | Infeasible | Unknown
+
+
+class _Clock:
+    def __init__(self) -> None:
+        self.build = 0.0
+        self.solve = 0.0
+        self.calls = 0
+
+    def stats(self) -> SolveStats:
+        return SolveStats(self.build, self.solve, self.calls)
+
+
+def solve(problem: PlanningProblem, *, seed: int = 0, timeout_ms: int | None = None) -> Result:
+    """Run 𝒪 on ``problem``.
+
+    Returns
+    -------
+    Solution | Infeasible | Unknown
+        ``Infeasible`` names the constraint groups in conflict.
+
+    Raises
+    ------
+    InternalError
+        If a decoded plan fails the model's checks (a bug in the encodings).
+    """
+    clock = _Clock()
+    t0 = time.perf_counter()
+    unrolling = Unrolling(problem).build()
+    session = Z3Session(unrolling.text, seed=seed, timeout_ms=timeout_ms)
+    clock.build += time.perf_counter() - t0
+    guards = (*unrolling.site_guards, *unrolling.frozen_guards, *unrolling.sync_guards)
+    answer = _check(session, guards, clock)
+    if answer == "unknown":
+        return Unknown(session.last_reason, clock.stats())
+    if answer == "unsat":
+        return _explain(problem, seed, timeout_ms, clock)
+    best = _decoded(problem, unrolling, session)
+    optimal = True
+    if problem.objective == "makespan":
+        lower = max((steps[0][0] for steps in unrolling.site_steps if steps), default=problem.step)
+        low, high = lower - 1, makespan(problem, best)
+        while high - low > 1:
+            mid = (low + high) // 2
+            t0 = time.perf_counter()
+            guard, text = unrolling.makespan_bound(mid)
+            session.add(text)
+            clock.build += time.perf_counter() - t0
+            answer = _check(session, (*guards, guard), clock)
+            if answer == "sat":
+                best = _decoded(problem, unrolling, session)
+                high = makespan(problem, best)
+            elif answer == "unsat":
+                low = mid
+            else:
+                optimal = False
+                break
+        value = high
+    else:
+        low, high = -1, energy_spent(problem.mission, best)
+        while high - low > 1:
+            mid = (low + high) // 2
+            t0 = time.perf_counter()
+            guard, text = unrolling.energy_bound(mid)
+            session.add(text)
+            clock.build += time.perf_counter() - t0
+            answer = _check(session, (*guards, guard), clock)
+            if answer == "sat":
+                best = _decoded(problem, unrolling, session)
+                high = energy_spent(problem.mission, best)
+            elif answer == "unsat":
+                low = mid
+            else:
+                optimal = False
+                break
+        value = high
+    return Solution(best, problem.objective, value, optimal, clock.stats())
+
+
+def _check(session: Z3Session, guards: tuple[str, ...], clock: _Clock) -> str:
+    t0 = time.perf_counter()
+    answer = session.check(guards)
+    clock.solve += time.perf_counter() - t0
+    clock.calls += 1
+    return answer.status
+
+
+def _decoded(problem: PlanningProblem, unrolling: Unrolling, session: Z3Session) -> JointPlan:
+    try:
+        plan = decode_plan(unrolling, session.true_variables())
+        check_solution(problem, plan)
+    except (PlanError, ValueError) as exc:
+        raise InternalError(f"the encodings returned an invalid plan: {exc}") from exc
+    return plan
+
+
+def _explain(
+    problem: PlanningProblem, seed: int, timeout_ms: int | None, clock: _Clock
+) -> Infeasible | Unknown:
+    """Rebuild without pinning frozen prefixes into the domains, so every named group is
+    removable, and read the unsatisfiable core."""
+    t0 = time.perf_counter()
+    unrolling = Unrolling(problem, pin_frozen=False).build()
+    session = Z3Session(unrolling.text, seed=seed, timeout_ms=timeout_ms)
+    clock.build += time.perf_counter() - t0
+    guards = (*unrolling.site_guards, *unrolling.frozen_guards, *unrolling.sync_guards)
+    answer = _check(session, guards, clock)
+    if answer == "unknown":
+        return Unknown(session.last_reason, clock.stats())
+    if answer == "sat":
+        raise InternalError("pinned and unpinned encodings disagree on feasibility")
+    labels = tuple(unrolling.groups[g].label for g in session.core())
+    return Infeasible(labels, clock.stats())
