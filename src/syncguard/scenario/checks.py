@@ -102,13 +102,14 @@ class SemanticChecker:
         self.error(path, f"unknown agent {name!r}{_suggest(name, self.agent_names)}", at_key=at_key)
         return False
 
-    def step_in(self, path: Path, step: Any, low: int, what: str = "") -> bool:
+    def step_in(self, path: Path, step: Any, low: int, note: str = "") -> bool:
         """Report a step outside ``low..horizon``."""
         if not is_int(step) or self.horizon is None:
             return True
         if low <= step <= self.horizon:
             return True
-        self.error(path, f"step {step} is outside {low}..{self.horizon} (the horizon){what}")
+        note = note or f"the horizon is {self.horizon}"
+        self.error(path, f"step {step} is outside {low}..{self.horizon} ({note})")
         return False
 
     # -- the checks -----------------------------------------------------------------------
@@ -297,7 +298,12 @@ class SemanticChecker:
         for _, i in order:
             update = updates[i]
             path: Path = ("task_updates", i)
-            self.step_in((*path, "step"), update.get("step"), 1, " (use tasks: for step 0)")
+            self.step_in(
+                (*path, "step"),
+                update.get("step"),
+                1,
+                "updates happen at steps 1..horizon; use tasks: for step 0",
+            )
             add = update.get("add")
             if isinstance(add, list):
                 step = update.get("step") if is_int(update.get("step")) else big
@@ -349,7 +355,9 @@ class SemanticChecker:
             if isinstance(steps, list) and self.ok((*epath, "steps")) and len(steps) == 2:
                 first, last = steps
                 in_range = all(
-                    self.step_in((*epath, "steps", j), s, 1, " (disturbances start at step 1)")
+                    self.step_in(
+                        (*epath, "steps", j), s, 1, "disturbances happen at steps 1..horizon"
+                    )
                     for j, s in enumerate(steps)
                 )
                 if first > last:
@@ -385,9 +393,9 @@ class SemanticChecker:
                     (*path, "agent"),
                     f"agent {agent!r} is not among the envelope's agents {env_agents}",
                 )
-            if self.step_in((*path, "step"), step, 1, " (disturbances start at step 1)") and (
-                window is not None and is_int(step) and not window[0] <= step <= window[1]
-            ):
+            if self.step_in(
+                (*path, "step"), step, 1, "disturbances happen at steps 1..horizon"
+            ) and (window is not None and is_int(step) and not window[0] <= step <= window[1]):
                 self.error(
                     (*path, "step"),
                     f"step {step} is outside the envelope's steps [{window[0]}, {window[1]}]",

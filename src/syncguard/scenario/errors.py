@@ -152,7 +152,7 @@ def _message(root: type[BaseModel], error: ErrorDetails, path: Path, on_key: boo
     if kind == "greater_than":
         return f"must be > {ctx.get('gt')}, not {value!r}"
     if kind == "literal_error":
-        expected = str(ctx.get("expected", "")).replace("'", "")
+        expected = str(ctx.get("expected", "")).replace("'", "").replace(" or ", ", ")
         return f"must be one of {expected}, not {describe(value)}"
     if kind == "too_short":
         if isinstance(value, str):

@@ -28,9 +28,9 @@ def _check_format(doc: LocatedDocument, filename: str) -> tuple[list[Problem], b
     data = doc.data
     assert isinstance(data, dict)
     if "format" not in data:
-        return [
-            Problem(filename, 1, 1, "format", f"missing required key 'format' (use {FORMAT})")
-        ], True
+        line, col = doc.value_position(())
+        message = f"missing required key 'format' (use {FORMAT})"
+        return [Problem(filename, line, col, "format", message)], True
     value = data["format"]
     line, col = doc.value_position(("format",))
     if value == FORMAT:
