@@ -1,0 +1,15 @@
+# expect: 15 tasks[1].id: site id 's1' is already used (line 14)
+format: syncguard/1
+name: t
+horizon: 6
+graph:
+  nodes: {a: [0, 0], b: [1, 0], c: [2, 0]}
+  edges: [[a, b], [b, c]]
+  regions:
+    depot: [b]
+agents:
+  U: {kind: uav, start: b, energy: {capacity: 4, recharge: {rate: 2, at: depot}}}
+  G: {kind: ugv, start: a}
+tasks:
+  - {id: s1, at: [a]}
+  - {id: s1, at: [c]}

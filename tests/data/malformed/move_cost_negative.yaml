@@ -1,0 +1,11 @@
+# expect: 11 agents.U.energy.move_cost: must be >= 0
+format: syncguard/1
+name: t
+horizon: 6
+graph:
+  nodes: {a: [0, 0], b: [1, 0], c: [2, 0]}
+  edges: [[a, b], [b, c]]
+  regions:
+    depot: [b]
+agents:
+  U: {kind: uav, start: b, energy: {capacity: 3, move_cost: -2}}

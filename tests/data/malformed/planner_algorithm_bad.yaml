@@ -1,0 +1,13 @@
+# expect: 13 planner.algorithm: must be one of alg1, alg3, not a string ('alg2')
+format: syncguard/1
+name: t
+horizon: 6
+graph:
+  nodes: {a: [0, 0], b: [1, 0], c: [2, 0]}
+  edges: [[a, b], [b, c]]
+  regions:
+    depot: [b]
+agents:
+  U: {kind: uav, start: b, energy: {capacity: 4, recharge: {rate: 2, at: depot}}}
+  G: {kind: ugv, start: a}
+planner: {algorithm: alg2}

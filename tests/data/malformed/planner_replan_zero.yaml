@@ -1,0 +1,13 @@
+# expect: 13 planner.replan_every: must be >= 1
+format: syncguard/1
+name: t
+horizon: 6
+graph:
+  nodes: {a: [0, 0], b: [1, 0], c: [2, 0]}
+  edges: [[a, b], [b, c]]
+  regions:
+    depot: [b]
+agents:
+  U: {kind: uav, start: b, energy: {capacity: 4, recharge: {rate: 2, at: depot}}}
+  G: {kind: ugv, start: a}
+planner: {replan_every: 0}

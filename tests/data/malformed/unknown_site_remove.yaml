@@ -1,0 +1,16 @@
+# expect: 16 task_updates[0].remove[0]: unknown site id 's9'
+format: syncguard/1
+name: t
+horizon: 6
+graph:
+  nodes: {a: [0, 0], b: [1, 0], c: [2, 0]}
+  edges: [[a, b], [b, c]]
+  regions:
+    depot: [b]
+agents:
+  U: {kind: uav, start: b, energy: {capacity: 4, recharge: {rate: 2, at: depot}}}
+  G: {kind: ugv, start: a}
+tasks:
+  - {id: s1, at: [a]}
+task_updates:
+  - {step: 2, remove: [s9]}

@@ -1,0 +1,14 @@
+# expect: 14 task_updates[0].step: step 0 is outside 1..6
+format: syncguard/1
+name: t
+horizon: 6
+graph:
+  nodes: {a: [0, 0], b: [1, 0], c: [2, 0]}
+  edges: [[a, b], [b, c]]
+  regions:
+    depot: [b]
+agents:
+  U: {kind: uav, start: b, energy: {capacity: 4, recharge: {rate: 2, at: depot}}}
+  G: {kind: ugv, start: a}
+task_updates:
+  - {step: 0, add: [{id: s1, at: [c]}]}
