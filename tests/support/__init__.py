@@ -1,0 +1,1 @@
+"""Reusable test helpers: scripted and random planners, mission builders."""
