@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import event as note
 from hypothesis import strategies as hs
@@ -20,11 +21,15 @@ from syncguard.model import (
     AgentPlan,
     AgentState,
     AtRegion,
+    DisturbanceError,
+    DisturbanceEvent,
     Graph,
     Mission,
     PlannerConfig,
     WithAgent,
+    check_event,
     envelope_events,
+    joint_successor,
     least_recovery_steps,
     reach_n,
     recover,
@@ -420,3 +425,68 @@ def test_executor_realizes_only_transitions_disturbances_or_lost_agents(
     # Determinism: the same inputs give an equal run (fresh planner, run()).
     assert run(m, RandomValidPlanner(seed, fail), chosen) == stepped
     assert run(m, RandomValidPlanner(seed, fail), chosen) == stepped
+
+
+# -- transitions and envelopes against the hand rules -------------------------------------------
+
+
+def hand_within(agent: Agent, adj: dict[str, set[str]], source: str, radius: int) -> set[str]:
+    reach, frontier = {source}, {source}
+    for _ in range(radius):
+        frontier = {u for v in frontier for u in adj[v] if u in agent.nodes} - reach
+        reach |= frontier
+    return reach
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(m=missions(), data=hs.data())
+def test_joint_successor_matches_hand_rules(m, data) -> None:
+    adj = adjacency(m.graph)
+    before = tuple(data.draw(states_of(a)) for a in m.agents)
+    nodes = tuple(data.draw(hs.sampled_from(m.graph.nodes)) for _ in m.agents)
+    expect = []
+    for i, a in enumerate(m.agents):
+        if nodes[i] not in hand_moves(a, adj, before[i].node):
+            expect = None
+            break
+        partner = nodes[i] == before[i].node and any(
+            before[m.index(p)].node == nodes[i] and nodes[m.index(p)] == nodes[i]
+            for p in a.recharge_partners
+        )
+        e = hand_energy(a, before[i].energy, before[i].node, nodes[i], partner)
+        if e is None:
+            expect = None
+            break
+        expect.append(mk(a, nodes[i], e))
+    got = joint_successor(m, before, nodes)
+    assert got == (None if expect is None else tuple(expect))
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(m=missions(), data=hs.data())
+def test_envelope_events_match_hand_enumeration(m, data) -> None:
+    env = m.envelope
+    agent = data.draw(hs.sampled_from(m.agents))
+    k = data.draw(hs.integers(1, m.horizon))
+    intended = data.draw(states_of(agent))
+    adj = adjacency(m.graph)
+    expect = set()
+    if agent.name in env.agents and env.first <= k <= env.last:
+        losses = range(env.energy_loss + 1) if agent.energy is not None else range(1)
+        for node in hand_within(agent, adj, intended.node, env.radius):
+            for loss in losses:
+                if node != intended.node or loss:
+                    expect.add((None if node == intended.node else node, loss))
+    got = envelope_events(m, agent.name, k, intended)
+    assert {(e.to, e.energy_loss) for e in got} == expect
+    assert len(got) == len(expect)
+    # check_event accepts exactly these (first event of the run), and refuses the rest.
+    to = data.draw(hs.one_of(hs.none(), hs.sampled_from(m.graph.nodes)))
+    loss = data.draw(hs.integers(0, 3))
+    ev = DisturbanceEvent(k, agent.name, to, loss)
+    key = (None if to == intended.node else to, loss)
+    if key in expect:
+        check_event(m, ev, intended)
+    else:
+        with pytest.raises(DisturbanceError):
+            check_event(m, ev, intended)
