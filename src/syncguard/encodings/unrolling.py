@@ -62,6 +62,7 @@ class Unrolling:
 
     problem: PlanningProblem
     pin_frozen: bool = True
+    site_chain: bool = True
     text: str = ""
     groups: dict[str, Group] = field(default_factory=dict)
     domains: list[list[tuple[int, ...]]] = field(default_factory=list)
@@ -119,9 +120,12 @@ class Unrolling:
         """A guard and the assertions "every site is visited by step ``bound``"."""
         guard = self._new_guard(f"makespan {bound}")
         lines = [f"(declare-const {guard} Bool)"]
-        for steps in self.site_steps:
-            lits = [lit for t, lit in steps if t <= bound]
-            lines.append(_clause([_neg(guard), *lits]))
+        for n, steps in enumerate(self.site_steps):
+            if self.site_chain and self.first <= bound <= self.horizon:
+                lines.append(_clause([_neg(guard), f"d{n}_{bound}"]))
+            else:
+                lits = [lit for t, lit in steps if t <= bound]
+                lines.append(_clause([_neg(guard), *lits]))
         return guard, "\n".join(lines)
 
     def energy_bound(self, bound: int) -> tuple[str, str]:
@@ -298,7 +302,18 @@ class Unrolling:
             self.site_steps.append(steps)
             guard = self._new_guard(f"site {site.id}")
             out.append(f"(declare-const {guard} Bool)")
-            out.append(_clause([f"(not {guard})", *(a for _, a in steps)]))
+            if self.site_chain:
+                # d{n}_{t}: "visited by step t", a chain the solver can learn along
+                visit = dict(steps)
+                prev = "false"
+                for t in range(self.first, self.horizon + 1):
+                    d = f"d{n}_{t}"
+                    out.append(f"(declare-const {d} Bool)")
+                    out.append(_clause([f"(not {d})", prev, visit.get(t, "false")]))
+                    prev = d
+                out.append(_clause([f"(not {guard})", prev]))
+            else:
+                out.append(_clause([f"(not {guard})", *(a for _, a in steps)]))
             self.site_guards.append(guard)
 
     def _frozen(self) -> None:
