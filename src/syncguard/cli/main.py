@@ -15,11 +15,13 @@ import typer
 from typer.exceptions import TyperException
 
 from syncguard import __version__
-from syncguard.cli import output, schema_cmd, validate_cmd
+from syncguard.cli import output, plan_cmd, schema_cmd, simulate_cmd, validate_cmd
 from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, INTERRUPTED, OK
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     validate_cmd.register,
+    plan_cmd.register,
+    simulate_cmd.register,
     schema_cmd.register,
 )
 """Registration functions of the commands, in help order."""

@@ -10,6 +10,8 @@ from syncguard.executor.records import (
     StepRecord,
     Upload,
 )
+from syncguard.executor.serialize import run_data, step_data
+from syncguard.executor.sources import Source, fixed, random_level, run_with
 
 __all__ = [
     "Abort",
@@ -21,9 +23,15 @@ __all__ = [
     "PlanResponse",
     "Planner",
     "Run",
+    "Source",
     "StepRecord",
     "Upload",
     "Visit",
+    "fixed",
+    "random_level",
     "run",
+    "run_data",
+    "run_with",
+    "step_data",
     "task_time_of",
 ]

@@ -38,6 +38,7 @@ from syncguard.model import (
     check_event,
     deviates,
     disturbed_state,
+    envelope_events,
     next_nodes,
     recover,
     successor,
@@ -363,6 +364,36 @@ class Executor:
             records=(*state.records, record),
             finished=k == m.horizon,
         )
+
+    def disturbance_options(self, state: ExecState) -> dict[str, tuple[DisturbanceEvent, ...]]:
+        """Every disturbance the envelope allows at the next step, per agent (agents that are
+        lost or cannot take their planned step have none). ``max_events`` is the caller's to
+        respect (``state.events`` holds the events used so far)."""
+        m = self.mission
+        env = m.envelope
+        k = state.step + 1
+        out: dict[str, tuple[DisturbanceEvent, ...]] = {}
+        if state.finished or env is None or len(state.events) >= env.max_events:
+            return out
+        prev = state.realized[-1]
+        for i, agent in enumerate(m.agents):
+            eigen = state.eigen[i]
+            if agent.name in state.lost or eigen is None or not env.covers(agent.name, k):
+                continue
+            here, target = prev[i], eigen.at(k).node
+            if (
+                target != here.node
+                and agent.energy is not None
+                and here.energy is not None
+                and here.energy < agent.energy.move_cost
+            ):
+                continue  # it cannot take its step: it will be lost, not disturbed
+            # which events exist depends only on the intended node and on having energy
+            intended = AgentState(target, None if here.energy is None else 0)
+            options = envelope_events(m, agent.name, k, intended)
+            if options:
+                out[agent.name] = options
+        return out
 
     def outcome(self, state: ExecState) -> Outcome:
         """Task time (first step by which every required site was satisfied) and aborts; a run

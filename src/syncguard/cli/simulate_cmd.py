@@ -1,0 +1,135 @@
+"""``syncguard simulate SCENARIO``: run the plan–execute loop with the real planner."""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated
+
+import typer
+
+from syncguard.cli import output
+from syncguard.cli.common import load_or_exit, write_json
+from syncguard.cli.exit_codes import BAD_INPUT, OK
+from syncguard.executor import Run, fixed, random_level, run_data, run_with
+from syncguard.model import DisturbanceError
+from syncguard.planner import SyncPlanner
+
+
+def simulate(
+    scenario: Annotated[str, typer.Argument(help="Scenario file.", show_default=False)],
+    random_disturbances: Annotated[
+        float | None,
+        typer.Option(
+            "--random-disturbances",
+            help="Instead of the schedule: each step, disturb each agent of the envelope "
+            "with this probability (0..1), within the envelope.",
+        ),
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the random disturbances.")] = 0,
+    out_file: Annotated[
+        str | None, typer.Option("--out", help="Write the run record (JSON) to this file.")
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+) -> None:
+    """Run the mission: execute, recover, sync, replan, step by step to the horizon.
+
+    Disturbances come from the scenario's schedule, or are drawn at random inside the
+    envelope with ``--random-disturbances LEVEL --seed N``. Prints the task time, sync events,
+    recoveries, replans and aborts. Exit 0 when the run ran (aborted or not), 2 on bad input.
+    """
+    sc = load_or_exit(scenario)
+    mission = sc.mission
+    err = output.stderr()
+    if random_disturbances is not None:
+        if not 0.0 <= random_disturbances <= 1.0:
+            err.print("--random-disturbances: the level must be between 0 and 1", markup=False)
+            raise typer.Exit(BAD_INPUT)
+        if mission.envelope is None:
+            err.print(
+                f"{scenario}: disturbances.envelope: --random-disturbances needs an envelope",
+                markup=False,
+            )
+            raise typer.Exit(BAD_INPUT)
+        source = random_level(random_disturbances, seed)
+    else:
+        source = fixed(mission.schedule)
+    planner = SyncPlanner(mission)
+    try:
+        result = run_with(mission, planner, source)
+    except DisturbanceError as exc:
+        err.print(f"{scenario}: disturbances.schedule: {exc}", markup=False)
+        raise typer.Exit(BAD_INPUT) from None
+    summary = run_summary(result, planner)
+    if out_file is not None:
+        write_json(out_file, run_data(mission, result))
+    if as_json:
+        output.stdout().print(json.dumps(summary, indent=1), markup=False)
+    else:
+        print_summary(mission.name, summary)
+    raise typer.Exit(OK)
+
+
+def run_summary(result: Run, planner: SyncPlanner) -> dict[str, object]:
+    calls = [r for r in result.records if r.planner_called]
+    return {
+        "mission": result.mission_name,
+        "task_time": result.outcome.task_time,
+        "aborted": result.outcome.aborted,
+        "aborts": [
+            {"step": a.step, "agent": a.agent, "reason": a.reason} for a in result.outcome.aborts
+        ],
+        "sync_events": [{"step": r.step, "agents": list(r.synced)} for r in result.records],
+        "disturbances": [
+            {
+                "step": r.step,
+                "agent": d.event.agent,
+                "intended": str(d.intended),
+                "actual": str(d.actual),
+            }
+            for r in result.records
+            for d in r.disturbances
+        ],
+        "recoveries": [
+            {"step": rc.step, "agent": rc.agent, "n_star": rc.n_star}
+            for r in result.records
+            for rc in r.recoveries
+        ],
+        "replans": {
+            "calls": len(calls),
+            "failed": [{"step": r.step, "why": r.explanation} for r in calls if not r.plan_found],
+            "solve_seconds": round(sum(res.stats.solve_seconds for _, res in planner.calls), 3),
+            "build_seconds": round(sum(res.stats.build_seconds for _, res in planner.calls), 3),
+        },
+    }
+
+
+def print_summary(name: str, s: dict[str, object]) -> None:
+    out = output.stdout()
+    task_time = s["task_time"]
+    verdict = f"task time {task_time}" if task_time is not None else "task not completed"
+    out.print(f"{name}: {verdict}{' (aborted)' if s['aborted'] else ''}", markup=False)
+    for key in ("aborts", "disturbances", "recoveries"):
+        rows = s[key]
+        assert isinstance(rows, list)
+        out.print(f"{key}: {len(rows) or 'none'}", markup=False)
+        for row in rows:
+            out.print("  " + ", ".join(f"{k} {v}" for k, v in row.items()), markup=False)
+    events = s["sync_events"]
+    assert isinstance(events, list)
+    out.print("sync events (step: agents in sync):", markup=False)
+    for row in events:
+        out.print(f"  {row['step']}: {' '.join(row['agents'])}", markup=False)
+    replans = s["replans"]
+    assert isinstance(replans, dict)
+    out.print(
+        f"replans: {replans['calls']} planner calls, {len(replans['failed'])} without a plan; "
+        f"build {replans['build_seconds']} s, solve {replans['solve_seconds']} s",
+        markup=False,
+    )
+    for row in replans["failed"]:
+        out.print(f"  step {row['step']}: {row['why']}", markup=False)
+
+
+def register(app: typer.Typer) -> None:
+    """Add the command to ``app``."""
+    app.command("simulate")(simulate)
