@@ -760,3 +760,84 @@ def test_run_uses_the_scenario_schedule_by_default() -> None:
 
 def r_nodes(r) -> list[str]:
     return [s.node for s in r.realized(0)]
+
+
+# -- disturbance options (the events a step accepts) -----------------------------------------
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="BUG: Executor.disturbance_options offers events for an agent whose planned wait "
+    "is impossible (co-location partner gone, energy 0): it will be lost, and step() refuses "
+    "the event with DisturbanceError",
+)
+def test_disturbance_options_leave_out_an_agent_that_cannot_wait() -> None:
+    # Line n0..n2, depot {n2}. G: no energy, always in sync. A: C=2, start (n1, 0), move 0,
+    # wait 1, +2 with G; in sync only at the depot.
+    #   τ^0:  G n0 n0 n0;  A (n1,0) (n0,0) (n0,2)   (recharge with G at step 2)
+    #   τ^1:  G n0 n1;     A (n0,0) (n1,0)          (delivered to G only: A is out of sync)
+    # At step 2 G leaves n0, so A's planned recharge is an ordinary wait: 0 - 1 < 0, A is
+    # lost (out of energy) — it cannot take a disturbance. Its options must be empty.
+    g = line_graph(3, {"depot": ["n2"]})
+    agents = [
+        make_agent(g, "G", "n0", kind="ugv"),
+        make_agent(
+            g, "A", "n1", capacity=2, initial=0, move_cost=0, wait_cost=1, rate=2, with_=["G"]
+        ),
+    ]
+    m = make_mission(g, agents, 2, sync={"A": ["at:depot"]}, envelope=envelope(["A"], 1, 2))
+    p0 = joint_plan(m, 0, {"G": ["n0", "n0", "n0"], "A": [("n1", 0), ("n0", 0), ("n0", 2)]})
+    p1 = joint_plan(m, 1, {"G": ["n0", "n1"], "A": [("n0", 0), ("n1", 0)]})
+    ex = Executor(m, ScriptedPlanner({0: p0, 1: p1}))
+    s1 = ex.step(ex.init())
+    assert s1.records[-1].delivered == ("G",)
+    assert [a.agent for a in ex.step(s1).records[-1].lost] == ["A"]  # undisturbed: lost
+    options = ex.disturbance_options(s1)
+    for evs in options.values():  # whatever is offered must be accepted
+        for ev in evs:
+            ex.step(s1, [ev])
+    assert "A" not in options
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="BUG: sources.random_level draws events for several agents independently; "
+    "pushing a co-location partner away makes the other agent's wait impossible, and "
+    "step() then refuses that agent's event with DisturbanceError (simulate crashes)",
+)
+def test_random_disturbances_never_crash_a_valid_run() -> None:
+    # Line n0..n1. G: no energy. A: C=2, start 0, wait 1, +2 with G. τ^0: G n0 n0,
+    # A (n0,0) (n0,2). Envelope: G and A at step 1, max_events 2. With level 1 both are
+    # disturbed (each has exactly one option: to n1); G leaving makes A's wait 0 - 1 < 0.
+    from syncguard.executor.sources import random_level, run_with
+
+    g = line_graph(2)
+    agents = [
+        make_agent(g, "G", "n0", kind="ugv"),
+        make_agent(g, "A", "n0", capacity=2, initial=0, wait_cost=1, rate=2, with_=["G"]),
+    ]
+    m = make_mission(g, agents, 1, envelope=envelope(["G", "A"], 1, 1, max_events=2))
+    p0 = joint_plan(m, 0, {"G": ["n0", "n0"], "A": [("n0", 0), ("n0", 2)]})
+    r = run_with(m, ScriptedPlanner({0: p0}), random_level(1.0, 0))
+    assert len(r.records) == 2
+
+
+def test_disturbance_options_match_the_envelope() -> None:
+    # _error_mission at step 1: U intended n1 (no energy, road n0..n3, radius 1) → n0, n2;
+    # E intended (n1, 4) (energy_loss 1) → (n0,0) (n0,1) (–,1) (n2,0) (n2,1); V is not in
+    # the envelope. After one event (max_events 1) nothing is offered any more.
+    m, planner = _error_mission()
+    ex = Executor(m, planner)
+    s0 = ex.init()
+    options = ex.disturbance_options(s0)
+    assert sorted(options) == ["E", "U"]
+    assert [(e.to, e.energy_loss) for e in options["U"]] == [("n0", 0), ("n2", 0)]
+    assert [(e.to, e.energy_loss) for e in options["E"]] == [
+        ("n0", 0),
+        ("n0", 1),
+        (None, 1),
+        ("n2", 0),
+        ("n2", 1),
+    ]
+    s1 = ex.step(s0, [options["U"][0]])
+    assert ex.disturbance_options(s1) == {}

@@ -395,6 +395,20 @@ def test_executor_realizes_only_transitions_disturbances_or_lost_agents(
         k = state.step + 1
         dry = ex.step(state)  # pure: the undisturbed branch gives the intended states
         rec = dry.records[-1]
+        # The executor's own options agree with the envelope for every agent that can take
+        # its step (agents that cannot: see the xfail in test_executor_rules.py).
+        options = ex.disturbance_options(state)
+        dead = {x.agent for x in rec.lost if x.reason.startswith("out of energy")}
+        for i, a in enumerate(m.agent_names):
+            if a in lost_before:
+                assert a not in options
+            elif a not in dead:
+                allowed = (
+                    ()
+                    if len(chosen) >= m.envelope.max_events
+                    else (envelope_events(m, a, k, rec.intended[i]))
+                )
+                assert options.get(a, ()) == allowed
         events = []
         if len(chosen) < m.envelope.max_events and data.draw(hs.booleans()):
             newly = {x.agent for x in rec.lost}
