@@ -1,42 +1,44 @@
-"""The Fig. 2 storyline of the paper, run through the executor with a scripted plan.
+"""The Fig. 2 storyline of the paper (case_studies/fig2_demo), step by step.
 
-The plan τ^0 (hand-made, valid for the scenario; H = 12):
+Map (see the scenario's header): A1 flies D0 n1 n2 n3 D3 n5 (north), A2 D0 e1 D1 e3 D2 e5
+(south); the depots D0..D3 are the UAVs' only sync states (they meet the road only there).
+Both sites are 5 hops away along the only paths, so every makespan-optimal τ^0 is, for the
+UAVs, on steps 0..5:
 
-    step:  0    1    2    3    4    5    6    7    8    9    10   11   12
-    G   : 0,1  0,1  1,1  1,1  1,1  1,1  2,1  3,1  4,1  4,1  4,1  4,1  4,1
-    A1  : 0,1  0,2  0,2  1,2  1,1  1,1  2,1  3,1  4,1  4,2  4,1  4,1  4,1
-    A2  : 0,1  1,1  1,1  1,0  1,1  1,1  2,1  3,1  4,1  5,1  5,0  5,1  5,1
+    step:  0   1   2   3   4   5
+    A1  :  D0  n1  n2  n3  D3  n5
+    A2  :  D0  e1  D1  e3  D2  e5
 
-Depots are 0,1 and 5,1; a UAV is in sync at a depot or on G. So: step 0 everyone in sync;
-step 1 no UAV in sync (A1 at 0,2, A2 at 1,1 while G still waits at 0,1); step 2 A2 is planned
-to meet G at 1,1, but the schedule pushes it to 1,0 (one hop), so it misses the sync and
-recovers in n* = 1 (waiting at 1,0: energy 6 → 5 = planned 5); step 4 all three meet at 1,1.
+Energies (capacity 6, move 1, wait 1, +3 for a wait at a depot or on G): 6 5 4 3 2 1 for both.
+Storyline: step 0 all in sync; step 1 no UAV in sync; step 2 A2 is planned onto depot D1 but
+the schedule pushes it one hop ahead to e3 (intended D1/e4, actual e3/e4), so it misses the
+sync; its eigen plan has e3/e3 at step 3, and waiting at e3 gives 4 − 1 = 3 ≥ 3, so Alg. 2
+rejoins in n* = 1; step 4 A1 is at D3 and A2 at D2: everyone in sync again. Task time 5.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from syncguard.executor import PlanRequest, PlanResponse, run
+from syncguard.executor import PlanRequest, PlanResponse, Run, run
 from syncguard.model import AgentState, JointPlan, Mission
+from syncguard.planner import SyncPlanner
 from syncguard.scenario import load_scenario
 
 SCENARIO = Path(__file__).parents[1] / "case_studies" / "fig2_demo" / "scenario.yaml"
 
-G = ["0,1", "0,1", "1,1", "1,1", "1,1", "1,1", "2,1", "3,1", "4,1", "4,1", "4,1", "4,1", "4,1"]
-A1 = ["0,1", "0,2", "0,2", "1,2", "1,1", "1,1", "2,1", "3,1", "4,1", "4,2", "4,1", "4,1", "4,1"]
-A2 = ["0,1", "1,1", "1,1", "1,0", "1,1", "1,1", "2,1", "3,1", "4,1", "5,1", "5,0", "5,1", "5,1"]
-# Energies worked out from DESIGN §2 (capacity 8, move 1, wait 1, +3 for a wait at a depot or
-# on G when G is there at both ends, capped at 8). A2's wait at 1,1 in step 2 pays 1: G was
-# still at 0,1 at step 1. Both UAVs recharge on G at step 5 (+3) and A1 again at 4,1.
-E_A1 = [8, 7, 6, 5, 4, 7, 6, 5, 4, 3, 2, 5, 8]
-E_A2 = [8, 7, 6, 5, 4, 7, 6, 5, 4, 3, 2, 1, 4]
+# A hand-made τ^0 to the horizon 8 (after step 5 the UAVs return to a depot and recharge).
+G = ["D0", "r1", "r2", "r3", "r4", "r4", "r4", "r4", "r4"]
+A1 = ["D0", "n1", "n2", "n3", "D3", "n5", "D3", "D3", "D3"]
+A2 = ["D0", "e1", "D1", "e3", "D2", "e5", "D2", "D2", "D2"]
+E1 = [6, 5, 4, 3, 2, 1, 0, 3, 6]  # waits at D3 recharge: 0 → 3 → 6
+E2 = [6, 5, 4, 3, 2, 1, 0, 3, 6]
 
 
 def plan0(mission: Mission) -> JointPlan:
     states = [
         (AgentState(g), AgentState(a1, e1), AgentState(a2, e2))
-        for g, a1, a2, e1, e2 in zip(G, A1, A2, E_A1, E_A2, strict=True)
+        for g, a1, a2, e1, e2 in zip(G, A1, A2, E1, E2, strict=True)
     ]
     return JointPlan.from_states(0, mission.agent_names, states)
 
@@ -56,51 +58,58 @@ class KeepPlan:
         return PlanResponse(JointPlan.from_states(k, prev.agents, states))
 
 
-def test_fig2_storyline_step_by_step() -> None:
-    scenario = load_scenario(SCENARIO)
-    mission = scenario.mission
-    assert mission.agent_names == ("G", "A1", "A2")
-    planner = KeepPlan()
-    result = run(mission, planner)  # the scenario's schedule: A2 pushed to 2,1 at step 2
+def assert_storyline(result: Run) -> None:
     recs = result.records
-
     assert recs[0].synced == ("G", "A1", "A2")  # step 0: everyone in sync
     assert recs[1].synced == ("G",)  # step 1: no UAV in sync
-    # step 2: A2 was to sync on G at 1,1; the disturbance put it at 2,1 instead
-    (dist,) = recs[2].disturbances
+    (dist,) = recs[2].disturbances  # step 2: A2 misses its sync at D1
     assert (dist.event.agent, dist.intended, dist.actual) == (
         "A2",
-        AgentState("1,1", 6),
-        AgentState("1,0", 6),
+        AgentState("D1", 4),
+        AgentState("e3", 4),
     )
     assert recs[2].synced == ("G",)
     (rec,) = recs[2].recoveries
-    assert (rec.agent, rec.n_star) == ("A2", 1)
-    assert rec.path == (AgentState("1,0", 6), AgentState("1,0", 5))
-    assert ("s1", "A2") in recs[2].satisfied  # pushed onto s1 a step early
-    assert recs[3].realized[2] == AgentState("1,0", 5)  # back on its eigen plan
-    assert "s1" not in recs[3].confirmed  # A2 is out of sync: nobody knows yet
+    assert (rec.agent, rec.n_star, rec.path) == (
+        "A2",
+        1,
+        (AgentState("e3", 4), AgentState("e3", 3)),
+    )
+    assert recs[3].realized[2] == AgentState("e3", 3)  # back on its eigen plan
     assert recs[3].synced == ("G",)
-    # step 4: everyone syncs again on G at 2,1; A2 uploads s1
-    assert recs[4].synced == ("G", "A1", "A2")
-    assert {u.agent: u.sites for u in recs[4].uploads}["A2"] == ("s1",)
-    assert "s1" in recs[4].confirmed
+    assert recs[4].synced == ("G", "A1", "A2")  # step 4: everyone syncs again
     assert recs[4].delivered == ("G", "A1", "A2")
-    # the planner saw A2's believed state (1,1 at step 2), not where it really was
-    at_step2 = next(r for r in planner.requests if r.step == 2)
-    assert at_step2.estimate[2] == AgentState("1,1", 6)
-    assert at_step2.in_sync == frozenset({"G"})
-    # the rest of the run: s2 at step 9 (A1), s3 (added at step 6) at step 10 (A2)
-    assert ("s2", "A1") in recs[9].satisfied
-    assert ("s3", "A2") in recs[10].satisfied
-    assert result.outcome.task_time == 10
+    assert recs[4].realized[1:] == (AgentState("D3", 2), AgentState("D2", 2))
+    assert ("north", "A1") in recs[5].satisfied and ("south", "A2") in recs[5].satisfied
+    assert result.outcome.task_time == 5
     assert not result.outcome.aborted
+
+
+def test_fig2_storyline_with_a_scripted_plan() -> None:
+    mission = load_scenario(SCENARIO).mission
+    planner = KeepPlan()
+    result = run(mission, planner)  # the scenario's schedule: A2 pushed to e3 at step 2
+    assert_storyline(result)
+    # the planner saw A2's believed state at step 2 (D1), not where it really was
+    at_step2 = next(r for r in planner.requests if r.step == 2)
+    assert at_step2.estimate[2] == AgentState("D1", 4)
+    assert at_step2.in_sync == frozenset({"G"})
+
+
+def test_fig2_storyline_with_the_real_planner() -> None:
+    mission = load_scenario(SCENARIO).mission
+    result = run(mission, SyncPlanner(mission))
+    assert_storyline(result)
+    # the optimal τ^0 follows the corridors (makespan 5)
+    plan = result.records[0].plan
+    assert plan is not None
+    assert [plan.project("A1").at(k).node for k in range(6)] == A1[:6]
+    assert [plan.project("A2").at(k).node for k in range(6)] == A2[:6]
 
 
 def test_fig2_without_disturbance_has_no_recovery() -> None:
     mission = load_scenario(SCENARIO).mission
     result = run(mission, KeepPlan(), [])
     assert all(not r.recoveries and not r.disturbances for r in result.records)
-    assert result.records[2].synced == ("G", "A2")  # A2 meets G at 1,1 as planned
-    assert ("s1", "A2") in result.records[3].satisfied
-    assert result.outcome.task_time == 10
+    assert result.records[2].synced == ("G", "A2")  # A2 syncs at D1 as planned
+    assert result.outcome.task_time == 5

@@ -1,33 +1,62 @@
-# The paper's Fig. 2 storyline: two UAVs (A1, A2) and a UGV (G) on a road with two depots.
-# All three start in sync at depot 0,1; at step 1 no UAV is in sync; at step 2 A2 is to meet
-# G at 1,1 but a disturbance pushes it to 1,0 (it recovers); at step 4 everyone syncs again.
-# (The planner that reproduces the storyline arrives with the planner issue; until then the
-# tests drive this scenario with a scripted plan: tests/test_case_fig2_demo.py.)
+# The paper's Fig. 2 storyline: two UAVs (A1, A2) and a UGV (G). A road (G's only ground)
+# runs from depot D0 to depots D2 and D3; the UAVs fly a northern (A1) and a southern (A2)
+# corridor and meet the road only at depots, so a UAV is in sync exactly at a depot.
+#
+#      n1 ── n2 ── n3 ── D3 ── n5          north corridor (A1), site "north" at n5
+#      │                 │
+#      D0 ── r1 ── r2 ── r3 ── r4          the road (G)
+#      │                       │
+#      e1 ── D1 ── e3 ── D2 ── e5          south corridor (A2), site "south" at e5
+#
+# Both sites are 5 hops away along the only paths, so every makespan-optimal plan sends A1
+# D0→n1→n2→n3→D3→n5 and A2 D0→e1→D1→e3→D2→e5: all in sync at step 0; no UAV in sync at
+# step 1; A2 is to sync at D1 at step 2, but the schedule pushes it one hop ahead to e3, so it
+# misses that sync and recovers (n* = 1); at step 4 everyone is in sync again (A1 at D3, A2 at
+# D2). tests/test_case_fig2_demo.py asserts this step by step, with a scripted plan and with
+# the real planner.
 format: syncguard/1
 name: fig2-demo
-horizon: 12
+horizon: 8
 graph:
-  grid: {width: 6, height: 3}
+  nodes:
+    D0: [0, 1]
+    n1: [1, 2]
+    n2: [2, 2]
+    n3: [3, 2]
+    D3: [4, 2]
+    n5: [5, 2]
+    r1: [1, 1]
+    r2: [2, 1]
+    r3: [3, 1]
+    r4: [4, 1]
+    e1: [1, 0]
+    D1: [2, 0]
+    e3: [3, 0]
+    D2: [4, 0]
+    e5: [5, 0]
+  edges: [[D0, n1], [n1, n2], [n2, n3], [n3, D3], [D3, n5],
+          [D0, r1], [r1, r2], [r2, r3], [r3, r4], [r4, D3], [r4, D2],
+          [D0, e1], [e1, D1], [D1, e3], [e3, D2], [D2, e5]]
   regions:
-    road:  ["0,1", "1,1", "2,1", "3,1", "4,1", "5,1"]
-    depot: ["0,1", "5,1"]
+    road:  [D0, r1, r2, r3, r4, D2, D3]
+    north: [D0, n1, n2, n3, D3, n5]
+    south: [D0, e1, D1, e3, D2, e5]
+    depot: [D0, D1, D2, D3]
 agents:
-  G:  {kind: ugv, start: "0,1", nodes: road}
-  A1: {kind: uav, start: "0,1", energy: {capacity: 8, move_cost: 1, wait_cost: 1,
-                                         recharge: {rate: 3, at: depot, with: [G]}}}
-  A2: {kind: uav, start: "0,1", energy: {capacity: 8, move_cost: 1, wait_cost: 1,
-                                         recharge: {rate: 3, at: depot, with: [G]}}}
-sync:                            # G is not listed: it is always in sync
+  G:  {kind: ugv, start: D0, nodes: road}
+  A1: {kind: uav, start: D0, nodes: north,
+       energy: {capacity: 6, move_cost: 1, wait_cost: 1, recharge: {rate: 3, at: depot, with: [G]}}}
+  A2: {kind: uav, start: D0, nodes: south,
+       energy: {capacity: 6, move_cost: 1, wait_cost: 1, recharge: {rate: 3, at: depot, with: [G]}}}
+sync:                            # G is not listed: it is always in sync (a permanent link)
   A1: [{at: depot}, {with: G}]
   A2: [{at: depot}, {with: G}]
 tasks:
-  - {id: s1, at: ["1,0"], kinds: [uav]}
-  - {id: s2, at: ["4,2"], kinds: [uav]}
-task_updates:
-  - {step: 6, add: [{id: s3, at: ["5,0"], kinds: [uav]}]}
+  - {id: north, at: [n5], kinds: [uav]}
+  - {id: south, at: [e5], kinds: [uav]}
 planner: {algorithm: alg3, objective: makespan, replan_every: 1, seed: 0}
 disturbances:
-  envelope: {agents: [A1, A2], steps: [1, 10], radius: 1, energy_loss: 0, max_events: 1}
-  schedule: [{step: 2, agent: A2, to: "1,0"}]
+  envelope: {agents: [A1, A2], steps: [1, 6], radius: 1, energy_loss: 0, max_events: 1}
+  schedule: [{step: 2, agent: A2, to: e3}]
 check:
   - {property: plan, expect: holds}
