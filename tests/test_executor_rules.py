@@ -765,12 +765,6 @@ def r_nodes(r) -> list[str]:
 # -- disturbance options (the events a step accepts) -----------------------------------------
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG: Executor.disturbance_options offers events for an agent whose planned wait "
-    "is impossible (co-location partner gone, energy 0): it will be lost, and step() refuses "
-    "the event with DisturbanceError",
-)
 def test_disturbance_options_leave_out_an_agent_that_cannot_wait() -> None:
     # Line n0..n2, depot {n2}. G: no energy, always in sync. A: C=2, start (n1, 0), move 0,
     # wait 1, +2 with G; in sync only at the depot.
@@ -799,12 +793,6 @@ def test_disturbance_options_leave_out_an_agent_that_cannot_wait() -> None:
     assert "A" not in options
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG: sources.random_level draws events for several agents independently; "
-    "pushing a co-location partner away makes the other agent's wait impossible, and "
-    "step() then refuses that agent's event with DisturbanceError (simulate crashes)",
-)
 def test_random_disturbances_never_crash_a_valid_run() -> None:
     # Line n0..n1. G: no energy. A: C=2, start 0, wait 1, +2 with G. τ^0: G n0 n0,
     # A (n0,0) (n0,2). Envelope: G and A at step 1, max_events 2. With level 1 both are

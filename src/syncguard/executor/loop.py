@@ -68,6 +68,18 @@ class ExecState:
     finished: bool
 
 
+@dataclass
+class _Executed:
+    """The result of sub-step 1: where everyone ended up, and what that cost."""
+
+    joint: JointState
+    intended: JointState
+    applied: tuple[AppliedDisturbance, ...]
+    lost: set[str]
+    newly_lost: list[Abort]
+    events: list[DisturbanceEvent]
+
+
 class Executor:
     """Runs a mission with a planner under given disturbances.
 
@@ -158,6 +170,129 @@ class Executor:
             The planner returned a plan that is not valid for the request.
         """
         m = self.mission
+        k = state.step + 1
+        ex = self._execute(state, events)
+        joint = ex.joint
+        lost = ex.lost
+        newly_lost = ex.newly_lost
+        aborts = list(state.aborts)
+
+        # 2. Recover (Alg. 2, at the agent, on its own transition system).
+        eigen_plans = list(state.eigen)
+        recoveries: list[Recovery] = []
+        unrecoverable: list[str] = []
+        for i, agent in enumerate(m.agents):
+            plan_i = eigen_plans[i]
+            if agent.name in lost or plan_i is None:
+                continue
+            if not deviates(joint[i], plan_i.at(k)):
+                continue
+            rec = recover(agent, m.graph, joint[i], plan_i, k)
+            if rec is None:
+                unrecoverable.append(agent.name)
+            else:
+                recoveries.append(rec)
+                eigen_plans[i] = plan_i.splice(rec.path, k)
+
+        # 3. Sync on the realized joint state; uploads.
+        synced = tuple(a for a in self._names if a not in lost and m.in_sync(a, joint))
+        for a in unrecoverable:
+            if a not in synced:
+                lost.add(a)
+                newly_lost.append(Abort(k, a, f"unrecoverable disturbance out of sync at step {k}"))
+        visits = state.visits + self._visits(k, joint, frozenset(lost))
+        beliefs = list(state.beliefs)
+        last_sync = list(state.last_sync)
+        uploads = []
+        for a in synced:
+            i = m.index(a)
+            uploads.append(Upload(a, joint[i], self._sites_of(visits, a, last_sync[i], k)))
+            beliefs[i] = eigen_plans[i]
+            last_sync[i] = k
+
+        # 4. Tasks: this step's updates are in sites_at(k); confirmed sites leave; sites an
+        #    out-of-sync agent's believed plan visited since its last sync leave too.
+        confirmed = state.confirmed | {s for u in uploads for s in u.sites}
+        believed = self._believed_visited(k, synced, beliefs, last_sync)
+        working = tuple(s for s in m.sites_at(k) if s.id not in confirmed and s.id not in believed)
+
+        # 5. Plan.
+        waiting = [a for a in unrecoverable if a in synced]
+        plan = state.plan
+        response = PlanResponse(None)
+        called = k % m.planner.replan_every == 0 or bool(waiting)
+        if called:
+            estimate = tuple(
+                joint[i] if a in synced else self._believed(beliefs[i], a, k)
+                for i, a in enumerate(self._names)
+            )
+            belief_map = {a: b for a, b in zip(self._names, beliefs, strict=True) if b is not None}
+            request = PlanRequest(m, k, estimate, frozenset(synced), belief_map, plan, working)
+            response = self._call_planner(request)
+            if response.plan is not None:
+                plan = response.plan
+
+        # 6. Deliver to the agents in sync.
+        delivered: tuple[str, ...] = ()
+        if response.plan is not None:
+            delivered = synced
+            for a in synced:
+                i = m.index(a)
+                eigen_plans[i] = beliefs[i] = response.plan.project(a)
+        else:
+            for a in waiting:
+                lost.add(a)
+                newly_lost.append(
+                    Abort(k, a, f"unrecoverable disturbance and no new plan at step {k}")
+                )
+
+        aborts.extend(newly_lost)
+        record = StepRecord(
+            step=k,
+            realized=joint,
+            intended=ex.intended,
+            disturbances=ex.applied,
+            recoveries=tuple(recoveries),
+            unrecoverable=tuple(unrecoverable),
+            lost=tuple(newly_lost),
+            synced=synced,
+            uploads=tuple(uploads),
+            satisfied=self._first_satisfied(visits, state.visits, k),
+            confirmed=tuple(sorted(confirmed)),
+            working_set=tuple(s.id for s in working),
+            planner_called=called,
+            plan_found=response.plan is not None,
+            explanation=response.explanation,
+            delivered=delivered,
+            plan=plan,
+            eigen=tuple(eigen_plans),
+            beliefs=tuple(beliefs),
+        )
+        return ExecState(
+            step=k,
+            realized=(*state.realized, joint),
+            eigen=tuple(eigen_plans),
+            beliefs=tuple(beliefs),
+            plan=plan,
+            lost=frozenset(lost),
+            last_sync=tuple(last_sync),
+            visits=visits,
+            confirmed=frozenset(confirmed),
+            events=tuple(ex.events),
+            aborts=tuple(aborts),
+            records=(*state.records, record),
+            finished=k == m.horizon,
+        )
+
+    def check_events(self, state: ExecState, events: Iterable[DisturbanceEvent]) -> None:
+        """Raise :class:`DisturbanceError` unless ``events`` can all happen at the next step
+        (inside the envelope, for agents that take their step); changes nothing."""
+        self._execute(state, events)
+
+    def _execute(self, state: ExecState, events: Iterable[DisturbanceEvent]) -> _Executed:
+        """Sub-step 1 of DESIGN §3: execute the eigen plans in the realized joint state and
+        apply the disturbance events."""
+        m = self.mission
         if state.finished:
             raise TransitionError("the run is over: no step is enabled")
         k = state.step + 1
@@ -173,7 +308,6 @@ class Executor:
 
         prev = state.realized[-1]
         lost = set(state.lost)
-        aborts = list(state.aborts)
         newly_lost: list[Abort] = []
 
         # 1. Execute: intended nodes from the eigen plans, then where agents really end up.
@@ -256,141 +390,27 @@ class Executor:
                 )
             applied.append(AppliedDisturbance(event, nxt, actual))
             realized.append(actual)
-        joint = tuple(realized)
-
-        # 2. Recover (Alg. 2, at the agent, on its own transition system).
-        eigen_plans = list(state.eigen)
-        recoveries: list[Recovery] = []
-        unrecoverable: list[str] = []
-        for i, agent in enumerate(m.agents):
-            plan_i = eigen_plans[i]
-            if agent.name in lost or plan_i is None:
-                continue
-            if not deviates(joint[i], plan_i.at(k)):
-                continue
-            rec = recover(agent, m.graph, joint[i], plan_i, k)
-            if rec is None:
-                unrecoverable.append(agent.name)
-            else:
-                recoveries.append(rec)
-                eigen_plans[i] = plan_i.splice(rec.path, k)
-
-        # 3. Sync on the realized joint state; uploads.
-        synced = tuple(a for a in self._names if a not in lost and m.in_sync(a, joint))
-        for a in unrecoverable:
-            if a not in synced:
-                lost.add(a)
-                newly_lost.append(Abort(k, a, f"unrecoverable disturbance out of sync at step {k}"))
-        visits = state.visits + self._visits(k, joint, frozenset(lost))
-        beliefs = list(state.beliefs)
-        last_sync = list(state.last_sync)
-        uploads = []
-        for a in synced:
-            i = m.index(a)
-            uploads.append(Upload(a, joint[i], self._sites_of(visits, a, last_sync[i], k)))
-            beliefs[i] = eigen_plans[i]
-            last_sync[i] = k
-
-        # 4. Tasks: this step's updates are in sites_at(k); confirmed sites leave; sites an
-        #    out-of-sync agent's believed plan visited since its last sync leave too.
-        confirmed = state.confirmed | {s for u in uploads for s in u.sites}
-        believed = self._believed_visited(k, synced, beliefs, last_sync)
-        working = tuple(s for s in m.sites_at(k) if s.id not in confirmed and s.id not in believed)
-
-        # 5. Plan.
-        waiting = [a for a in unrecoverable if a in synced]
-        plan = state.plan
-        response = PlanResponse(None)
-        called = k % m.planner.replan_every == 0 or bool(waiting)
-        if called:
-            estimate = tuple(
-                joint[i] if a in synced else self._believed(beliefs[i], a, k)
-                for i, a in enumerate(self._names)
-            )
-            belief_map = {a: b for a, b in zip(self._names, beliefs, strict=True) if b is not None}
-            request = PlanRequest(m, k, estimate, frozenset(synced), belief_map, plan, working)
-            response = self._call_planner(request)
-            if response.plan is not None:
-                plan = response.plan
-
-        # 6. Deliver to the agents in sync.
-        delivered: tuple[str, ...] = ()
-        if response.plan is not None:
-            delivered = synced
-            for a in synced:
-                i = m.index(a)
-                eigen_plans[i] = beliefs[i] = response.plan.project(a)
-        else:
-            for a in waiting:
-                lost.add(a)
-                newly_lost.append(
-                    Abort(k, a, f"unrecoverable disturbance and no new plan at step {k}")
-                )
-
-        aborts.extend(newly_lost)
-        record = StepRecord(
-            step=k,
-            realized=joint,
-            intended=tuple(intended),
-            disturbances=tuple(applied),
-            recoveries=tuple(recoveries),
-            unrecoverable=tuple(unrecoverable),
-            lost=tuple(newly_lost),
-            synced=synced,
-            uploads=tuple(uploads),
-            satisfied=self._first_satisfied(visits, state.visits, k),
-            confirmed=tuple(sorted(confirmed)),
-            working_set=tuple(s.id for s in working),
-            planner_called=called,
-            plan_found=response.plan is not None,
-            explanation=response.explanation,
-            delivered=delivered,
-            plan=plan,
-            eigen=tuple(eigen_plans),
-            beliefs=tuple(beliefs),
-        )
-        return ExecState(
-            step=k,
-            realized=(*state.realized, joint),
-            eigen=tuple(eigen_plans),
-            beliefs=tuple(beliefs),
-            plan=plan,
-            lost=frozenset(lost),
-            last_sync=tuple(last_sync),
-            visits=visits,
-            confirmed=frozenset(confirmed),
-            events=tuple(earlier),
-            aborts=tuple(aborts),
-            records=(*state.records, record),
-            finished=k == m.horizon,
+        return _Executed(
+            tuple(realized), tuple(intended), tuple(applied), lost, newly_lost, earlier
         )
 
     def disturbance_options(self, state: ExecState) -> dict[str, tuple[DisturbanceEvent, ...]]:
-        """Every disturbance the envelope allows at the next step, per agent (agents that are
-        lost or cannot take their planned step have none). ``max_events`` is the caller's to
-        respect (``state.events`` holds the events used so far)."""
+        """Every single disturbance the envelope allows at the next step, per agent; agents
+        that are lost or cannot take their planned step have none. Each event is enabled on
+        its own; a combination may not be (a partner pushed away can leave an agent without
+        its recharge): :meth:`check_events` decides. ``max_events`` is the caller's to respect
+        (``state.events`` holds the events used so far)."""
         m = self.mission
         env = m.envelope
         k = state.step + 1
         out: dict[str, tuple[DisturbanceEvent, ...]] = {}
         if state.finished or env is None or len(state.events) >= env.max_events:
             return out
-        prev = state.realized[-1]
+        undisturbed = self._execute(state, ())
         for i, agent in enumerate(m.agents):
-            eigen = state.eigen[i]
-            if agent.name in state.lost or eigen is None or not env.covers(agent.name, k):
+            if agent.name in undisturbed.lost or not env.covers(agent.name, k):
                 continue
-            here, target = prev[i], eigen.at(k).node
-            if (
-                target != here.node
-                and agent.energy is not None
-                and here.energy is not None
-                and here.energy < agent.energy.move_cost
-            ):
-                continue  # it cannot take its step: it will be lost, not disturbed
-            # which events exist depends only on the intended node and on having energy
-            intended = AgentState(target, None if here.energy is None else 0)
-            options = envelope_events(m, agent.name, k, intended)
+            options = envelope_events(m, agent.name, k, undisturbed.intended[i])
             if options:
                 out[agent.name] = options
         return out

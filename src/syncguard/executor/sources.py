@@ -8,7 +8,7 @@ from collections.abc import Callable, Iterable
 from syncguard.executor.loop import ExecState, Executor
 from syncguard.executor.protocol import Planner
 from syncguard.executor.records import Run
-from syncguard.model import DisturbanceEvent, Mission
+from syncguard.model import DisturbanceError, DisturbanceEvent, Mission
 
 Source = Callable[[Executor, ExecState], tuple[DisturbanceEvent, ...]]
 """Given the run so far, the events of the next step."""
@@ -49,6 +49,10 @@ def random_level(level: float, seed: int) -> Source:
             hit = rng.random() < level
             pick = options[rng.randrange(len(options))]
             if hit and len(out) < budget:
+                try:  # an event can disable another agent's step (a partner pushed away)
+                    executor.check_events(state, (*out, pick))
+                except DisturbanceError:
+                    continue
                 out.append(pick)
         return tuple(out)
 
