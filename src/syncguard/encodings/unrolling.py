@@ -249,7 +249,7 @@ class Unrolling:
         assert energy is not None and energy.recharge is not None
         out = self._lines
         static = {g.index(v) for v in energy.recharge.at}
-        partners = [m.index(a) for a in energy.recharge.with_agents]
+        partners = sorted({m.index(a) for a in energy.recharge.with_agents})
         for t in range(self.first, self.horizon):
             c, w = f"c{i}_{t}", f"w{i}_{t}"
             stay = set(self._dom(i, t)) & set(self._dom(i, t + 1))
@@ -345,12 +345,15 @@ class Unrolling:
         m = p.mission
         g = m.graph
         out = self._lines
+        declared: set[str] = set()
         for psi in p.sync:
             i = m.index(psi.agent)
             t = psi.step
             guard = self._new_guard(psi.label())
             out.append(f"(declare-const {guard} Bool)")
             self.sync_guards.append(guard)
+            if m.always_in_sync(psi.agent):
+                continue  # X^i_sync is every state: nothing to require
             options: list[str] = []
             dom_i = set(self._dom(i, t))
             for clause in m.sync_rule(psi.agent):
@@ -361,11 +364,13 @@ class Unrolling:
                     j = m.index(clause.agent)
                     for v in sorted(dom_i & set(self._dom(j, t))):
                         s = f"y{i}_{j}_{t}_{v}"
-                        out.append(f"(declare-const {s} Bool)")
-                        out.append(_clause([f"(not {s})", f"p{i}_{t}_{v}"]))
-                        out.append(_clause([f"(not {s})", f"p{j}_{t}_{v}"]))
+                        if s not in declared:
+                            declared.add(s)
+                            out.append(f"(declare-const {s} Bool)")
+                            out.append(_clause([f"(not {s})", f"p{i}_{t}_{v}"]))
+                            out.append(_clause([f"(not {s})", f"p{j}_{t}_{v}"]))
                         options.append(s)
-            out.append(_clause([f"(not {guard})", *options]))
+            out.append(_clause([f"(not {guard})", *sorted(set(options))]))
 
     def _new_guard(self, label: str) -> str:
         name = f"g{self._guards}"
