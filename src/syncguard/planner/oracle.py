@@ -74,8 +74,26 @@ class _Clock:
         return SolveStats(self.build, self.solve, self.calls)
 
 
-def solve(problem: PlanningProblem, *, seed: int = 0, timeout_ms: int | None = None) -> Result:
+def solve(
+    problem: PlanningProblem,
+    *,
+    seed: int = 0,
+    timeout_ms: int | None = None,
+    site_chain: bool = True,
+) -> Result:
     """Run 𝒪 on ``problem``.
+
+    Parameters
+    ----------
+    problem
+        The call: start state, sites, Φ, Ψ, objective.
+    seed
+        z3's random seed.
+    timeout_ms
+        z3's per-query budget; an exhausted budget gives :class:`Unknown` (or a
+        :class:`Solution` that is not proven optimal).
+    site_chain
+        Encode sites with "visited by step t" chains (default) or one flat clause per bound.
 
     Returns
     -------
@@ -89,7 +107,7 @@ def solve(problem: PlanningProblem, *, seed: int = 0, timeout_ms: int | None = N
     """
     clock = _Clock()
     t0 = time.perf_counter()
-    unrolling = Unrolling(problem).build()
+    unrolling = Unrolling(problem, site_chain=site_chain).build()
     session = Z3Session(unrolling.text, seed=seed, timeout_ms=timeout_ms)
     clock.build += time.perf_counter() - t0
     guards = (*unrolling.site_guards, *unrolling.frozen_guards, *unrolling.sync_guards)
