@@ -1,0 +1,306 @@
+"""An exhaustive planner written from DESIGN §2 and §4 alone, to check the z3 planner against.
+
+Nothing here reuses ``syncguard.model.transitions``, ``syncguard.model.plans`` or the encodings:
+successors, energies, sync predicates and site visits are computed by hand from the raw
+mission data (the graph's edge list, each agent's node set and energy record). Only the plain
+data classes (``Mission``, ``PlanningProblem``, ``AgentState``, ``JointPlan``) are read.
+
+The search is a dynamic program over ``(step, joint state, set of visited sites)``:
+
+1. forward: the joint states reachable at each step ``t = k .. H`` that keep Φ and Ψ at ``t``;
+2. backward: of those, the ones from which some continuation keeps Φ and Ψ up to ``H``
+   ("alive" states);
+3. forward again over alive states with a bit mask of visited sites, keeping the least energy
+   spent per ``(joint, mask)``. The optimal makespan is the first step at which an alive state
+   carries the full mask (alive means it extends to ``H``, and the mask only grows); the
+   optimal energy is the least cost of a full-mask state at ``H``.
+
+States are plain tuples ``((node, energy), ...)`` for speed.
+"""
+
+from __future__ import annotations
+
+import itertools
+import random
+from dataclasses import dataclass
+
+from syncguard.model import AgentState, AtRegion, JointPlan, Mission, WithAgent
+from syncguard.model.constraints import PlanningProblem
+
+Local = tuple[str, int | None]
+Joint = tuple[Local, ...]
+
+
+@dataclass(frozen=True)
+class _AgentSpec:
+    index: int
+    kind: str
+    options: dict[str, tuple[str, ...]]  # node -> nodes one step later (waiting included)
+    energy: bool
+    capacity: int
+    move_cost: int
+    wait_cost: int
+    rate: int | None  # None: no recharge rule
+    static: frozenset[str]
+    partners: tuple[int, ...]
+
+
+class Model:
+    """DESIGN §2's coupled transition system, rebuilt from the mission's raw data."""
+
+    def __init__(self, mission: Mission) -> None:
+        self.mission = mission
+        names = [a.name for a in mission.agents]
+        adjacent: dict[str, set[str]] = {v: set() for v in mission.graph.nodes}
+        for a, b in mission.graph.edges:
+            adjacent[a].add(b)
+            adjacent[b].add(a)
+        self.specs: list[_AgentSpec] = []
+        for i, agent in enumerate(mission.agents):
+            options = {
+                v: tuple(sorted({v} | (adjacent[v] & agent.nodes))) for v in sorted(agent.nodes)
+            }
+            en = agent.energy
+            rech = en.recharge if en is not None else None
+            self.specs.append(
+                _AgentSpec(
+                    index=i,
+                    kind=agent.kind,
+                    options=options,
+                    energy=en is not None,
+                    capacity=en.capacity if en else 0,
+                    move_cost=en.move_cost if en else 0,
+                    wait_cost=en.wait_cost if en else 0,
+                    rate=rech.rate if rech is not None else None,
+                    static=frozenset(rech.at) if rech is not None else frozenset(),
+                    partners=tuple(names.index(p) for p in rech.with_agents)
+                    if rech is not None
+                    else (),
+                )
+            )
+        # sync rules as (region nodes | None, partner index | None) clauses
+        self.rules: list[list[tuple[frozenset[str] | None, int | None]]] = []
+        for name in names:
+            clauses: list[tuple[frozenset[str] | None, int | None]] = []
+            for clause in mission.sync.get(name, ()):
+                if isinstance(clause, AtRegion):
+                    clauses.append((frozenset(clause.nodes), None))
+                else:
+                    assert isinstance(clause, WithAgent)
+                    clauses.append((None, names.index(clause.agent)))
+            self.rules.append(clauses)
+        self._succ: dict[Joint, list[tuple[Joint, int]]] = {}
+
+    # -- the transition relation ----------------------------------------------------------
+    def successors(self, joint: Joint) -> list[tuple[Joint, int]]:
+        """Every joint successor with the energy it spends (moves and non-recharging waits)."""
+        cached = self._succ.get(joint)
+        if cached is not None:
+            return cached
+        choices = []
+        for spec, (node, _) in zip(self.specs, joint, strict=True):
+            choices.append(spec.options.get(node, (node,)))
+        out: list[tuple[Joint, int]] = []
+        for nodes in itertools.product(*choices):
+            nxt: list[Local] = []
+            cost = 0
+            ok = True
+            for spec, (node, energy), target in zip(self.specs, joint, nodes, strict=True):
+                if not spec.energy:
+                    nxt.append((target, None))
+                    continue
+                assert energy is not None
+                if target != node:
+                    level = energy - spec.move_cost
+                    spent = spec.move_cost
+                elif spec.rate is not None and (
+                    node in spec.static
+                    or any(joint[j][0] == node and nodes[j] == node for j in spec.partners)
+                ):
+                    level = min(spec.capacity, energy + spec.rate)
+                    spent = 0
+                else:
+                    level = energy - spec.wait_cost
+                    spent = spec.wait_cost
+                if level < 0:
+                    ok = False
+                    break
+                nxt.append((target, level))
+                cost += spent
+            if ok:
+                out.append((tuple(nxt), cost))
+        self._succ[joint] = out
+        return out
+
+    def step_cost(self, before: Joint, after: Joint) -> int | None:
+        """The energy a transition spends, or ``None`` if it is not a transition."""
+        for nxt, cost in self.successors(before):
+            if nxt == after:
+                return cost
+        return None
+
+    def in_sync(self, i: int, joint: Joint) -> bool:
+        rule = self.rules[i]
+        if not rule:
+            return True
+        node = joint[i][0]
+        for region, partner in rule:
+            if region is not None and node in region:
+                return True
+            if partner is not None and joint[partner][0] == node:
+                return True
+        return False
+
+    def site_mask(self, sites: list[tuple[frozenset[str], frozenset[str] | None]], joint: Joint):
+        mask = 0
+        for b, (nodes, kinds) in enumerate(sites):
+            for spec, (node, _) in zip(self.specs, joint, strict=True):
+                if node in nodes and (kinds is None or spec.kind in kinds):
+                    mask |= 1 << b
+                    break
+        return mask
+
+
+@dataclass(frozen=True)
+class Answer:
+    """What the exhaustive search found."""
+
+    feasible: bool
+    makespan: int | None
+    energy: int | None
+    states: int  # joint states explored (for sizing the random scenarios)
+
+
+def to_joint(states: tuple[AgentState, ...]) -> Joint:
+    return tuple((s.node, s.energy) for s in states)
+
+
+def brute_force(problem: PlanningProblem) -> Answer:
+    """Exhaustive optimum of ``problem`` (both objectives at once)."""
+    mission = problem.mission
+    model = Model(mission)
+    k, horizon = problem.step, mission.horizon
+    names = [a.name for a in mission.agents]
+    frozen: dict[int, list[tuple[int, Local]]] = {}
+    for phi in problem.frozen:
+        i = names.index(phi.agent)
+        for j, s in enumerate(phi.states):
+            frozen.setdefault(phi.first + j, []).append((i, (s.node, s.energy)))
+    psi: dict[int, list[int]] = {}
+    for req in problem.sync:
+        psi.setdefault(req.step, []).append(names.index(req.agent))
+    bad_steps = [t for t in list(frozen) + list(psi) if not k <= t <= horizon]
+    if bad_steps:
+        return Answer(False, None, None, 0)
+
+    def allowed(t: int, joint: Joint) -> bool:
+        for i, s in frozen.get(t, ()):
+            if joint[i] != s:
+                return False
+        return all(model.in_sync(i, joint) for i in psi.get(t, ()))
+
+    start = to_joint(problem.start)
+    layers: list[set[Joint]] = [{start} if allowed(k, start) else set()]
+    for t in range(k + 1, horizon + 1):
+        layer: set[Joint] = set()
+        for joint in layers[-1]:
+            for nxt, _ in model.successors(joint):
+                if nxt not in layer and allowed(t, nxt):
+                    layer.add(nxt)
+        layers.append(layer)
+    explored = sum(len(layer) for layer in layers)
+    alive: list[set[Joint]] = [set() for _ in layers]
+    alive[-1] = set(layers[-1])
+    for t in range(len(layers) - 2, -1, -1):
+        later = alive[t + 1]
+        alive[t] = {j for j in layers[t] if any(n in later for n, _ in model.successors(j))}
+    if not alive[0]:
+        return Answer(False, None, None, explored)
+
+    sites = [
+        (frozenset(s.nodes), None if s.kinds is None else frozenset(s.kinds)) for s in problem.sites
+    ]
+    full = (1 << len(sites)) - 1
+    best_makespan: int | None = None
+    cost: dict[tuple[Joint, int], int] = {(start, model.site_mask(sites, start)): 0}
+    masks: dict[Joint, int] = {}
+    for t in range(k, horizon + 1):
+        if best_makespan is None and any(mask == full for _, mask in cost):
+            best_makespan = t
+        if t == horizon:
+            break
+        later = alive[t - k + 1]
+        nxt_cost: dict[tuple[Joint, int], int] = {}
+        for (joint, mask), c in cost.items():
+            for nxt, spent in model.successors(joint):
+                if nxt not in later:
+                    continue
+                m2 = masks.get(nxt)
+                if m2 is None:
+                    m2 = masks[nxt] = model.site_mask(sites, nxt)
+                key = (nxt, mask | m2)
+                old = nxt_cost.get(key)
+                if old is None or c + spent < old:
+                    nxt_cost[key] = c + spent
+        cost = nxt_cost
+    if best_makespan is None:
+        return Answer(False, None, None, explored)
+    energy = min(c for (_, mask), c in cost.items() if mask == full)
+    return Answer(True, best_makespan, energy, explored)
+
+
+# -- independent checks of a returned plan ----------------------------------------------------
+
+
+def plan_cost(problem: PlanningProblem, plan: JointPlan) -> tuple[int, int]:
+    """``(makespan, energy)`` of ``plan`` computed by hand; raises ``AssertionError`` if the
+    plan is not a trajectory answering ``problem``."""
+    mission = problem.mission
+    model = Model(mission)
+    names = [a.name for a in mission.agents]
+    assert plan.agents == tuple(names)
+    assert plan.start == problem.step and plan.end == mission.horizon
+    joints = [to_joint(plan.at(t)) for t in range(plan.start, plan.end + 1)]
+    assert joints[0] == to_joint(problem.start)
+    energy = 0
+    for t, (a, b) in enumerate(itertools.pairwise(joints), start=problem.step):
+        spent = model.step_cost(a, b)
+        assert spent is not None, f"step {t}->{t + 1} is not a transition: {a} -> {b}"
+        energy += spent
+    for phi in problem.frozen:
+        i = names.index(phi.agent)
+        for j, s in enumerate(phi.states):
+            assert joints[phi.first + j - problem.step][i] == (s.node, s.energy)
+    for req in problem.sync:
+        assert model.in_sync(names.index(req.agent), joints[req.step - problem.step])
+    visits = []
+    for s in problem.sites:
+        first = None
+        for t, joint in enumerate(joints, start=problem.step):
+            if any(
+                node in s.nodes and (s.kinds is None or spec.kind in s.kinds)
+                for spec, (node, _) in zip(model.specs, joint, strict=True)
+            ):
+                first = t
+                break
+        assert first is not None, f"site {s.id} is never visited"
+        visits.append(first)
+    return max(visits, default=problem.step), energy
+
+
+def random_trajectory(
+    mission: Mission, start: Joint, steps: int, rng: random.Random
+) -> list[Joint]:
+    """A random joint trajectory of ``steps`` transitions from ``start`` (shorter if stuck)."""
+    model = Model(mission)
+    out = [start]
+    for _ in range(steps):
+        succ = model.successors(out[-1])
+        if not succ:
+            break
+        out.append(rng.choice(succ)[0])
+    return out
+
+
+def as_states(joint: Joint) -> tuple[AgentState, ...]:
+    return tuple(AgentState(node, energy) for node, energy in joint)
