@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from syncguard.model.exceptions import PlanError
+from syncguard.model.exceptions import ModelError, PlanError
 from syncguard.model.mission import Mission, Objective
 from syncguard.model.plans import validate_joint_plan
 from syncguard.model.state import AgentState, JointPlan, JointState
@@ -55,6 +55,21 @@ class PlanningProblem:
     frozen: tuple[FrozenPrefix, ...] = ()
     sync: tuple[SyncRequirement, ...] = ()
     objective: Objective = "makespan"
+
+    def __post_init__(self) -> None:
+        h = self.mission.horizon
+        if not 0 <= self.step <= h:
+            raise ModelError(f"planning step {self.step} is outside 0..{h}")
+        if len(self.start) != len(self.mission.agents):
+            raise ModelError("the start state needs one state per agent")
+        for phi in self.frozen:
+            self.mission.index(phi.agent)
+            if phi.first < self.step or phi.last > h:
+                raise ModelError(f"{phi.label()} reaches outside steps {self.step}..{h}")
+        for psi in self.sync:
+            self.mission.index(psi.agent)
+            if not self.step <= psi.step <= h:
+                raise ModelError(f"{psi.label()} is outside steps {self.step}..{h}")
 
 
 def first_visits(mission: Mission, plan: JointPlan, sites: tuple[TaskSite, ...]) -> dict[str, int]:
