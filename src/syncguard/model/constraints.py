@@ -55,6 +55,9 @@ class PlanningProblem:
     frozen: tuple[FrozenPrefix, ...] = ()
     sync: tuple[SyncRequirement, ...] = ()
     objective: Objective = "makespan"
+    hint: JointPlan | None = None
+    """A candidate answer (the previous plan's tail): an upper bound for the optimization
+    when it still answers the problem. Part of the problem, so 𝒪 stays a function of it."""
 
     def __post_init__(self) -> None:
         h = self.mission.horizon

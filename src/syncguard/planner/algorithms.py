@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from syncguard.model import PlanRequest, next_sync_step, sync_steps
+from syncguard.model import JointPlan, PlanRequest, next_sync_step, sync_steps
 from syncguard.model.constraints import FrozenPrefix, PlanningProblem, SyncRequirement
 
 
@@ -33,6 +33,11 @@ def planning_problem(request: PlanRequest) -> PlanningProblem:
             last = steps[0] if steps else m.horizon
             frozen.append(FrozenPrefix(agent, k, tuple(belief.at(t) for t in range(k, last + 1))))
             sync.extend(SyncRequirement(agent, s) for s in steps)
+    hint = None
+    if previous is not None and previous.start <= k <= previous.end:
+        hint = JointPlan.from_states(
+            k, previous.agents, [previous.at(t) for t in range(k, previous.end + 1)]
+        )
     return PlanningProblem(
         mission=m,
         step=k,
@@ -41,4 +46,5 @@ def planning_problem(request: PlanRequest) -> PlanningProblem:
         frozen=tuple(frozen),
         sync=tuple(sync),
         objective=m.planner.objective,
+        hint=hint,
     )

@@ -111,51 +111,59 @@ def solve(
     session = Z3Session(unrolling.text, seed=seed, timeout_ms=timeout_ms)
     clock.build += time.perf_counter() - t0
     guards = (*unrolling.site_guards, *unrolling.frozen_guards, *unrolling.sync_guards)
-    answer = _check(session, guards, clock)
-    if answer == "unknown":
-        return Unknown(session.last_reason, clock.stats())
-    if answer == "unsat":
-        return _explain(problem, seed, timeout_ms, clock)
-    best = _decoded(problem, unrolling, session)
-    optimal = True
+    best = _usable_hint(problem)
+    if best is None:
+        answer = _check(session, guards, clock)
+        if answer == "unknown":
+            return Unknown(session.last_reason, clock.stats())
+        if answer == "unsat":
+            return _explain(problem, seed, timeout_ms, clock)
+        best = _decoded(problem, unrolling, session)
+
+    def value_of(plan: JointPlan) -> int:
+        if problem.objective == "makespan":
+            return makespan(problem, plan)
+        return energy_spent(problem.mission, plan)
+
     if problem.objective == "makespan":
         lower = max((steps[0][0] for steps in unrolling.site_steps if steps), default=problem.step)
-        low, high = lower - 1, makespan(problem, best)
-        while high - low > 1:
-            mid = (low + high) // 2
-            t0 = time.perf_counter()
-            guard, text = unrolling.makespan_bound(mid)
-            session.add(text)
-            clock.build += time.perf_counter() - t0
-            answer = _check(session, (*guards, guard), clock)
-            if answer == "sat":
-                best = _decoded(problem, unrolling, session)
-                high = makespan(problem, best)
-            elif answer == "unsat":
-                low = mid
-            else:
-                optimal = False
-                break
-        value = high
+        low, bound = lower - 1, unrolling.makespan_bound
     else:
-        low, high = -1, energy_spent(problem.mission, best)
-        while high - low > 1:
-            mid = (low + high) // 2
-            t0 = time.perf_counter()
-            guard, text = unrolling.energy_bound(mid)
-            session.add(text)
-            clock.build += time.perf_counter() - t0
-            answer = _check(session, (*guards, guard), clock)
-            if answer == "sat":
-                best = _decoded(problem, unrolling, session)
-                high = energy_spent(problem.mission, best)
-            elif answer == "unsat":
-                low = mid
-            else:
-                optimal = False
-                break
-        value = high
+        low, bound = -1, unrolling.energy_bound
+    high = value_of(best)
+    optimal = True
+    first = True
+    while high - low > 1:
+        # probe just below the incumbent first: when it is optimal (the usual case after a
+        # replan) one unsatisfiable call proves it; otherwise bisect
+        mid = high - 1 if first else (low + high) // 2
+        first = False
+        t0 = time.perf_counter()
+        guard, text = bound(mid)
+        session.add(text)
+        clock.build += time.perf_counter() - t0
+        answer = _check(session, (*guards, guard), clock)
+        if answer == "sat":
+            best = _decoded(problem, unrolling, session)
+            high = value_of(best)
+        elif answer == "unsat":
+            low = mid
+        else:
+            optimal = False
+            break
+    value = high
     return Solution(best, problem.objective, value, optimal, clock.stats())
+
+
+def _usable_hint(problem: PlanningProblem) -> JointPlan | None:
+    """The problem's hint (the previous plan's tail) if it answers the problem as it is."""
+    if problem.hint is None:
+        return None
+    try:
+        check_solution(problem, problem.hint)
+    except PlanError:
+        return None
+    return problem.hint
 
 
 def _check(session: Z3Session, guards: tuple[str, ...], clock: _Clock) -> str:
