@@ -15,13 +15,25 @@ import typer
 from typer.exceptions import TyperException
 
 from syncguard import __version__
-from syncguard.cli import output, plan_cmd, schema_cmd, simulate_cmd, validate_cmd
+from syncguard.cli import (
+    output,
+    plan_cmd,
+    schema_cmd,
+    simulate_cmd,
+    sweep_cmd,
+    trace_cmd,
+    validate_cmd,
+    verify_cmd,
+)
 from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, INTERRUPTED, OK
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     validate_cmd.register,
     plan_cmd.register,
     simulate_cmd.register,
+    verify_cmd.register,
+    trace_cmd.register,
+    sweep_cmd.register,
     schema_cmd.register,
 )
 """Registration functions of the commands, in help order."""

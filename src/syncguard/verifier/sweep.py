@@ -1,0 +1,111 @@
+"""The paper's Fig. 3 experiment: disturbance level vs task time, over many seeded runs.
+
+Each run is ``simulate --random-disturbances LEVEL --seed SEED``: the scenario's planner, and
+at every step each agent of the envelope disturbed with probability LEVEL (within the
+envelope). A row records the task time, whether the run aborted, and whether Theorem 2's
+conditions held in that run (judged by :func:`syncguard.verifier.judge` on the run, from step
+0: not excluded by its hypothesis). Runs are independent, so they go to worker processes; the
+rows do not depend on how many.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+
+from syncguard.executor import random_level, run_with
+from syncguard.model import Mission
+from syncguard.planner import SyncPlanner
+from syncguard.scenario import load_scenario
+from syncguard.verifier.properties import PropertySpec, judge
+
+COLUMNS = ("seed", "level", "task_time", "aborted", "conditions_held", "disturbances", "recoveries")
+
+
+@dataclass(frozen=True)
+class SweepRow:
+    """One seeded run at one disturbance level."""
+
+    seed: int
+    level: float
+    task_time: int | None
+    aborted: bool
+    conditions_held: bool
+    disturbances: int
+    recoveries: int
+
+    def csv_cells(self) -> list[str]:
+        return [
+            str(self.seed),
+            f"{self.level:g}",
+            "" if self.task_time is None else str(self.task_time),
+            str(self.aborted).lower(),
+            str(self.conditions_held).lower(),
+            str(self.disturbances),
+            str(self.recoveries),
+        ]
+
+
+def run_one(mission: Mission, level: float, seed: int) -> SweepRow:
+    """One run of the sweep."""
+    result = run_with(mission, SyncPlanner(mission), random_level(level, seed))
+    verdict = judge(mission, PropertySpec("theorem2"), result.records, final=True)
+    return SweepRow(
+        seed=seed,
+        level=level,
+        task_time=result.outcome.task_time,
+        aborted=result.outcome.aborted,
+        conditions_held=verdict.kind != "excluded",
+        disturbances=sum(len(r.disturbances) for r in result.records),
+        recoveries=sum(len(r.recoveries) for r in result.records),
+    )
+
+
+_MISSION: Mission | None = None
+
+
+def _init_worker(path: str) -> None:
+    global _MISSION
+    _MISSION = load_scenario(path).mission
+
+
+def _work(job: tuple[float, int]) -> SweepRow:
+    assert _MISSION is not None
+    return run_one(_MISSION, *job)
+
+
+def sweep(
+    path: str,
+    levels: Sequence[float],
+    seeds: Iterable[int],
+    *,
+    jobs: int = 1,
+    on_row: Callable[[SweepRow], None] | None = None,
+) -> list[SweepRow]:
+    """Every (level, seed) run of the scenario at ``path``, in level-then-seed order.
+
+    Parameters
+    ----------
+    jobs
+        Worker processes (1: run in this process).
+    on_row
+        Called as each run finishes (for progress), in completion order.
+    """
+    grid = [(level, seed) for level in levels for seed in seeds]
+    rows: list[SweepRow] = []
+    if jobs <= 1:
+        _init_worker(path)
+        for job in grid:
+            row = _work(job)
+            rows.append(row)
+            if on_row is not None:
+                on_row(row)
+        return rows
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(jobs, initializer=_init_worker, initargs=(path,)) as pool:
+        for row in pool.imap(_work, grid):
+            rows.append(row)
+            if on_row is not None:
+                on_row(row)
+    return rows
