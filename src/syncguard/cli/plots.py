@@ -6,6 +6,8 @@ import itertools
 import statistics
 from collections.abc import Sequence
 
+from syncguard.executor import StepRecord
+from syncguard.model import Mission
 from syncguard.verifier.sweep import SweepRow
 
 
@@ -93,3 +95,155 @@ def sweep_plot(rows: Sequence[SweepRow], horizon: int, title: str, path: str) ->
 def _jitter(seed: int, width: float) -> float:
     # deterministic spread so runs at one level do not hide each other
     return ((seed * 0.6180339887) % 1.0 - 0.5) * width * 0.5
+
+
+def plan_snapshots(
+    mission: Mission,
+    records: Sequence[StepRecord],
+    agent: str,
+    moments: Sequence[tuple[int, str]],
+    path: str,
+    *,
+    region_styles: dict[str, str] | None = None,
+) -> None:
+    """Fig. 4: the map and one agent's plan at several moments of a run.
+
+    Each panel shows the graph (regions such as the road and depots), the agent's realized path
+    up to the moment (solid), its eigen plan from there on (dashed), the steps of that plan at
+    which it can sync (circles), a disturbance at that moment (intended → actual, red) and a
+    recovery path (orange).
+
+    Parameters
+    ----------
+    moments
+        ``(step, caption)`` per panel.
+    region_styles
+        Region name → colour, for the regions to draw (default: every region).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    coords = mission.graph.coords
+    i = mission.index(agent)
+    cols = min(2, len(moments))
+    rows_n = (len(moments) + cols - 1) // cols
+    fig, axes = plt.subplots(
+        rows_n, cols, figsize=(6.2 * cols, 5.4 * rows_n), dpi=110, squeeze=False
+    )
+    palette = ["#9e9e9e", "#1f77b4", "#2ca02c", "#8c564b", "#e377c2", "#17becf"]
+    styles = region_styles or {
+        name: palette[n % len(palette)] for n, name in enumerate(mission.graph.regions)
+    }
+
+    def xy(node: str) -> tuple[float, float]:
+        return coords[node]
+
+    for ax, (step, caption) in zip(axes.flat, moments, strict=False):
+        for a, b in mission.graph.edges:
+            (x0, y0), (x1, y1) = xy(a), xy(b)
+            ax.plot([x0, x1], [y0, y1], c="#eeeeee", lw=0.6, zorder=0)
+        for name, colour in styles.items():
+            nodes = mission.graph.region(name)
+            ax.scatter(
+                [xy(v)[0] for v in nodes],
+                [xy(v)[1] for v in nodes],
+                s=70,
+                c=colour,
+                marker="s",
+                alpha=0.35,
+                label=name,
+                zorder=1,
+            )
+        rec = records[step]
+        confirmed = set(rec.confirmed)
+        for site in mission.sites_at(step):
+            done = site.id in confirmed
+            ax.scatter(
+                [xy(v)[0] for v in site.nodes],
+                [xy(v)[1] for v in site.nodes],
+                s=22,
+                c="#2ca02c" if done else "#d62728",
+                marker="D",
+                zorder=2,
+            )
+        realized = [r.realized[i].node for r in records[: step + 1]]
+        ax.plot(
+            [xy(v)[0] for v in realized],
+            [xy(v)[1] for v in realized],
+            c="black",
+            lw=2.2,
+            zorder=4,
+            label="realized",
+        )
+        eigen = rec.eigen[i]
+        if eigen is not None:
+            ahead = [eigen.at(t).node for t in range(step, eigen.end + 1)]
+            ax.plot(
+                [xy(v)[0] for v in ahead],
+                [xy(v)[1] for v in ahead],
+                c="#1f77b4",
+                lw=1.8,
+                ls="--",
+                zorder=3,
+                label="eigen plan",
+            )
+            plan = rec.plan
+            if plan is not None:
+                sync_at = [
+                    t
+                    for t in range(max(step, plan.start), plan.end + 1)
+                    if eigen.covers(t) and mission.in_sync(agent, plan.at(t))
+                ]
+                ax.scatter(
+                    [xy(eigen.at(t).node)[0] for t in sync_at],
+                    [xy(eigen.at(t).node)[1] for t in sync_at],
+                    s=60,
+                    facecolors="none",
+                    edgecolors="#1f77b4",
+                    zorder=5,
+                    label="sync states on the plan",
+                )
+        for d in rec.disturbances:
+            if d.event.agent == agent:
+                (x0, y0), (x1, y1) = xy(d.intended.node), xy(d.actual.node)
+                ax.annotate(
+                    "",
+                    (x1, y1),
+                    (x0, y0),
+                    arrowprops={"arrowstyle": "->", "color": "#d62728", "lw": 2},
+                )
+        for r in rec.recoveries:
+            if r.agent == agent:
+                ax.plot(
+                    [xy(s.node)[0] for s in r.path],
+                    [xy(s.node)[1] for s in r.path],
+                    c="#ff7f0e",
+                    lw=3,
+                    alpha=0.8,
+                    zorder=6,
+                    label=f"recovery (n* = {r.n_star})",
+                )
+        here = rec.realized[i]
+        ax.scatter([xy(here.node)[0]], [xy(here.node)[1]], s=120, c="black", marker="*", zorder=7)
+        synced = agent in rec.synced
+        ax.set_title(
+            f"({caption}) step {step}: {agent} {'in sync' if synced else 'out of sync'}",
+            fontsize=10,
+        )
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+    for ax in list(axes.flat)[len(moments) :]:
+        ax.axis("off")
+    seen: dict[str, object] = {}
+    for ax in axes.flat:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            seen.setdefault(lab, h)
+    fig.legend(
+        list(seen.values()), list(seen), loc="lower center", ncol=min(6, len(seen)), fontsize=8
+    )
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    fig.savefig(path)
+    plt.close(fig)
