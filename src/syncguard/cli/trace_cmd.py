@@ -1,0 +1,412 @@
+"""``syncguard trace show | replay``: read counterexample traces (``syncguard-trace/1``).
+
+``show`` prints a trace step by step (rows) and agent by agent (columns): the realized state,
+what the agent's own (eigen) plan, the planner's belief of it and the planner's plan said for
+that step, sync marks, disturbances, recoveries, uploads, site visits, plan deliveries, the
+planner's working set and confirmed sites, and the violation. ``replay`` re-runs a trace
+through the reference executor and exits 0 only when it is confirmed.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Any
+
+import jsonschema
+import typer
+from rich.console import Console
+from rich.table import Table
+from rich.text import Text
+
+from syncguard.cli import output
+from syncguard.cli.common import load_or_exit
+from syncguard.cli.exit_codes import BAD_INPUT, OK, VIOLATED
+from syncguard.model.exceptions import SyncguardError
+from syncguard.verifier import replay, trace_schema
+from syncguard.verifier.trace import spec_from_data
+
+State = dict[str, Any]
+Step = dict[str, Any]
+
+MAX_SCHEMA_ERRORS = 20
+
+
+def _json_path(parts: Any) -> str:
+    out = ""
+    for part in parts:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def read_trace(path: str) -> dict[str, Any]:
+    """Read and validate a trace file, or print located problems and exit 2."""
+    err = output.stderr()
+
+    def fail(message: str) -> typer.Exit:
+        err.print(message, markup=False)
+        return typer.Exit(BAD_INPUT)
+
+    try:
+        text = Path(path).read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise fail(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise fail(f"{path}: is a directory, not a file") from None
+    except UnicodeDecodeError as exc:
+        raise fail(f"{path}: not UTF-8 text (invalid byte at offset {exc.start})") from None
+    except OSError as exc:
+        raise fail(f"{path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise fail(f"{path}:{exc.lineno}:{exc.colno}: invalid JSON: {exc.msg}") from None
+    if isinstance(data, dict) and data.get("format") not in (None, "syncguard-trace/1"):
+        found = data.get("format")
+        raise fail(f"{path}: format: {found!r} is not syncguard-trace/1")
+    validator = jsonschema.Draft202012Validator(trace_schema())
+    errors = sorted(validator.iter_errors(data), key=lambda e: [str(p) for p in e.absolute_path])
+    if errors:
+        for e in errors[:MAX_SCHEMA_ERRORS]:
+            err.print(f"{path}: {_json_path(e.absolute_path)}: {e.message}", markup=False)
+        if len(errors) > MAX_SCHEMA_ERRORS:
+            err.print(f"{path}: ... and {len(errors) - MAX_SCHEMA_ERRORS} more", markup=False)
+        raise typer.Exit(BAD_INPUT)
+    if not isinstance(data, dict):  # pragma: no cover - the schema says object
+        raise fail(f"{path}: not a trace")
+    return data
+
+
+# -- show -------------------------------------------------------------------------------------
+
+
+def state_text(state: State | None) -> str:
+    if state is None:
+        return "-"
+    node = str(state["node"])
+    return node if state.get("energy") is None else f"{node}/e{state['energy']}"
+
+
+def plan_state(plan: dict[str, Any] | None, k: int) -> State | None:
+    """An agent plan's (``{"start", "states"}``) state at step ``k``."""
+    if plan is None:
+        return None
+    j = k - int(plan["start"])
+    states = plan["states"]
+    return states[j] if 0 <= j < len(states) else None
+
+
+def joint_state(plan: dict[str, Any] | None, agent: str, k: int) -> State | None:
+    """A joint plan's (``{"start", "agents"}``) state of ``agent`` at step ``k``."""
+    if plan is None:
+        return None
+    return plan_state({"start": plan["start"], "states": plan["agents"].get(agent, [])}, k)
+
+
+def _held(steps: list[Step], i: int) -> Step:
+    """The record whose plans were held for step ``i``: the one before (step 0: itself)."""
+    return steps[i - 1] if i > 0 else steps[0]
+
+
+def agent_events(steps: list[Step], i: int, agent: str) -> list[str]:
+    """What happened to ``agent`` at step record ``i``, in words."""
+    rec = steps[i]
+    k = int(rec["step"])
+    events = []
+    for d in rec["disturbances"]:
+        if d["agent"] == agent:
+            events.append(f"disturbed {state_text(d['intended'])} → {state_text(d['actual'])}")
+    for r in rec["recoveries"]:
+        if r["agent"] == agent:
+            path = " ".join(state_text(s) for s in r["path"])
+            events.append(f"recovers n*={r['n_star']}: {path}")
+    if agent in rec["unrecoverable"]:
+        events.append("unrecoverable")
+    for lost in rec["lost"]:
+        if lost["agent"] == agent:
+            events.append(f"LOST: {lost['reason']}")
+    for u in rec["uploads"]:
+        if u["agent"] == agent and (u["sites"] or k == 0 or _sync_event(steps, i, agent)):
+            sites = ", ".join(u["sites"]) or "no sites"
+            events.append(f"uploads ({sites})")
+    for s in rec["satisfied"]:
+        if s["agent"] == agent:
+            events.append(f"visits {s['site']}")
+    if agent in rec["planner"]["delivered"] and _plan_changed(steps, i, agent):
+        events.append("receives a new plan")
+    return events
+
+
+def _sync_event(steps: list[Step], i: int, agent: str) -> bool:
+    """``agent`` syncs at record ``i`` and was not in sync at the record before."""
+    if agent not in steps[i]["synced"]:
+        return False
+    return i == 0 or agent not in steps[i - 1]["synced"]
+
+
+def _plan_changed(steps: list[Step], i: int, agent: str) -> bool:
+    """The agent's eigen plan from this step on differs from the one it held before."""
+    if i == 0:
+        return steps[0]["eigen"].get(agent) is not None
+    k = int(steps[i]["step"])
+    new, old = steps[i]["eigen"].get(agent), steps[i - 1]["eigen"].get(agent)
+    if new is None or old is None:
+        return new is not old
+    horizon = k + len(new["states"])
+    return [plan_state(new, t) for t in range(k, horizon)] != [
+        plan_state(old, t) for t in range(k, horizon)
+    ]
+
+
+def team_events(steps: list[Step], i: int) -> list[str]:
+    rec = steps[i]
+    events = []
+    confirmed_before = set(steps[i - 1]["confirmed"]) if i > 0 else set()
+    new = [s for s in rec["confirmed"] if s not in confirmed_before]
+    if new:
+        events.append(f"confirmed +{', '.join(new)}")
+    planner = rec["planner"]
+    if planner["called"] and not planner["plan_found"]:
+        events.append(f"no plan: {planner['explanation']}")
+    return events
+
+
+def changed(steps: list[Step], i: int, agents: list[str], violation_step: int | None) -> bool:
+    """Whether anything happened at record ``i`` (for ``--changes``)."""
+    rec = steps[i]
+    if i == 0 or rec["step"] == violation_step or team_events(steps, i):
+        return True
+    return any(agent_events(steps, i, a) or _sync_event(steps, i, a) for a in agents)
+
+
+def agent_cell(steps: list[Step], i: int, agent: str, violation: dict[str, Any]) -> Text:
+    rec = steps[i]
+    k = int(rec["step"])
+    held = _held(steps, i)
+    realized = rec["realized"][agent]
+    eigen = plan_state(held["eigen"].get(agent), k)
+    belief = plan_state(held["beliefs"].get(agent), k)
+    plan = joint_state(held["plan"], agent, k)
+    text = Text()
+    off = eigen is not None and eigen != realized
+    text.append(state_text(realized), style="bold red" if off else "bold")
+    if agent in rec["synced"]:
+        text.append(" *", style="green")
+    text.append("\n")
+    for tag, value in (("e", eigen), ("b", belief), ("p", plan)):
+        if tag != "e":
+            text.append(" ")
+        style = "dim" if value == realized else "yellow"
+        text.append(f"{tag}:{state_text(value)}", style=style)
+    for event in agent_events(steps, i, agent):
+        text.append("\n" + event, style="cyan")
+    if violation.get("step") == k and violation.get("agent") == agent:
+        text.append("\n✗ VIOLATION", style="bold red")
+    return text
+
+
+def sites_cell(steps: list[Step], i: int, violation: dict[str, Any]) -> Text:
+    rec = steps[i]
+    text = Text()
+    text.append("open: " + (", ".join(rec["working_set"]) or "-"))
+    text.append("\nconfirmed: " + (", ".join(rec["confirmed"]) or "-"))
+    planner = rec["planner"]
+    if not planner["called"]:
+        text.append("\nplanner: not called", style="dim")
+    for event in team_events(steps, i):
+        text.append("\n" + event, style="cyan")
+    if violation.get("step") == rec["step"] and violation.get("agent") is None:
+        text.append("\n✗ VIOLATION", style="bold red")
+    return text
+
+
+def parse_steps(value: str | None, last: int) -> tuple[int, int]:
+    """``A:B`` (inclusive; either end may be left out) or ``A``, or exit 2."""
+    if value is None:
+        return 0, last
+    text = value.strip()
+    try:
+        if ":" in text:
+            a, b = text.split(":", 1)
+            first = int(a) if a.strip() else 0
+            end = int(b) if b.strip() else last
+        else:
+            first = end = int(text)
+    except ValueError:
+        raise _bad(f"--steps: expected A:B, A: , :B or A (step numbers), not {value!r}") from None
+    if first < 0 or end < first:
+        raise _bad(f"--steps: {value!r} is an empty range")
+    return first, end
+
+
+def _bad(message: str) -> typer.Exit:
+    output.stderr().print(message, markup=False)
+    return typer.Exit(BAD_INPUT)
+
+
+def header_lines(trace: dict[str, Any], trace_file: str) -> list[str]:
+    spec = spec_from_data(trace["property"])
+    sc = trace["scenario"]
+    v = trace["violation"]
+    planner = trace["planner"]
+    where = f"step {v['step']}" + (f", agent {v['agent']}" if v.get("agent") else "")
+    lines = [
+        f"trace {trace_file}: scenario {sc['path']} ({sc['name']}, sha256 {sc['sha256'][:12]}…)",
+        f"property: {spec.label()}; verdict: {trace['verdict']['status']} "
+        f"(planner {planner['algorithm']}, {planner['objective']}, seed {trace['seed']}, "
+        f"horizon {trace['horizon']})",
+        f"violation at {where}: {v['what']}",
+    ]
+    events = trace["disturbances"]
+    if events:
+        parts = []
+        for e in events:
+            change = [f"to {e['to']}"] if e.get("to") else []
+            if e.get("energy_loss"):
+                change.append(f"energy -{e['energy_loss']}")
+            parts.append(f"step {e['step']} {e['agent']} {' '.join(change)}")
+        lines.append("disturbances: " + "; ".join(parts))
+    else:
+        lines.append("disturbances: none")
+    out = trace["outcome"]
+    task = "task time " + str(out["task_time"]) if out["task_time"] is not None else "task not done"
+    aborts = "; ".join(f"step {a['step']}: {a['reason']}" for a in out["aborts"])
+    lines.append(f"outcome: {task}" + (f"; aborts: {aborts}" if aborts else ""))
+    lines.append(
+        "legend: node/e<energy>; * in sync; e: b: p: the agent's eigen plan, the planner's "
+        "belief of it and the planner's plan for that step (as held before it)"
+    )
+    return lines
+
+
+def show(
+    trace_file: Annotated[str, typer.Argument(help="Trace file (JSON).", show_default=False)],
+    agents: Annotated[
+        list[str] | None,
+        typer.Option("--agent", help="Show only this agent (repeat for more).", show_default=False),
+    ] = None,
+    steps_opt: Annotated[
+        str | None,
+        typer.Option(
+            "--steps", help="Show only steps A:B (inclusive; A: or :B or A).", show_default=False
+        ),
+    ] = None,
+    changes: Annotated[
+        bool,
+        typer.Option(
+            "--changes",
+            help="Show only steps where something happened (disturbance, recovery, sync, new "
+            "plan, site, planner failure, the violation).",
+        ),
+    ] = False,
+) -> None:
+    """Show a counterexample trace step by step, per agent, with the violation marked.
+
+    Exit 0, or 2 for a file that is not a valid trace (the message locates the problem).
+    """
+    trace = read_trace(trace_file)
+    names: list[str] = list(trace["agents"])
+    if agents:
+        unknown = [a for a in agents if a not in names]
+        if unknown:
+            raise _bad(f"--agent: unknown agent {unknown[0]!r} (agents: {', '.join(names)})")
+        names = [a for a in names if a in agents]
+    steps: list[Step] = trace["steps"]
+    first, last = parse_steps(steps_opt, int(steps[-1]["step"]))
+    violation = trace["violation"]
+    out = output.stdout()
+    if not out.is_terminal:
+        out = Console(soft_wrap=True, highlight=False, width=100_000)
+    for line in header_lines(trace, trace_file):
+        out.print(line, markup=False)
+    table = Table(show_lines=True)
+    table.add_column("step", justify="right")
+    for name in names:
+        table.add_column(name)
+    table.add_column("sites / planner")
+    shown = 0
+    for i, rec in enumerate(steps):
+        k = int(rec["step"])
+        if not first <= k <= last:
+            continue
+        if changes and not changed(steps, i, names, violation.get("step")):
+            continue
+        mark = Text(str(k))
+        if violation.get("step") == k:
+            mark.append(" ✗", style="bold red")
+        cells = [agent_cell(steps, i, a, violation) for a in names]
+        table.add_row(mark, *cells, sites_cell(steps, i, violation))
+        shown += 1
+    out.print(table)
+    out.print(f"{shown} of {len(steps)} step(s) shown", markup=False)
+    raise typer.Exit(OK)
+
+
+# -- replay -----------------------------------------------------------------------------------
+
+
+def scenario_path(recorded: str, trace_file: str) -> str:
+    """Where the trace's scenario is: as recorded (relative to the current directory), else
+    relative to the trace's directory or the one above it (``syncguard-traces/``'s parent)."""
+    candidate = Path(recorded)
+    if candidate.is_absolute() or candidate.exists():
+        return recorded
+    here = Path(trace_file).parent
+    for base in (here, here.parent):
+        if (base / candidate).exists():
+            return str(base / candidate)
+    return recorded
+
+
+def replay_command(
+    trace_file: Annotated[str, typer.Argument(help="Trace file (JSON).", show_default=False)],
+    scenario: Annotated[
+        str | None,
+        typer.Option(
+            "--scenario",
+            help="The scenario file (default: the path recorded in the trace).",
+            show_default=False,
+        ),
+    ] = None,
+) -> None:
+    """Replay a trace through the reference executor and check it step by step.
+
+    Checks every step against the executor (DESIGN §3), every recorded plan against its
+    planning problem, the scenario's SHA-256, and the claimed violation. Prints "confirmed"
+    and exits 0 only if all agree; otherwise prints every problem and exits 1 (2: bad input).
+    """
+    trace = read_trace(trace_file)
+    path = scenario or scenario_path(trace["scenario"]["path"], trace_file)
+    sc = load_or_exit(path)
+    out = output.stdout()
+    try:
+        result = replay(trace, sc.mission, sc.sha256)
+        problems = list(result.problems)
+        confirmed = result.confirmed
+    except (SyncguardError, KeyError, ValueError, TypeError, IndexError) as exc:
+        problems = [f"the executor could not replay the trace: {type(exc).__name__}: {exc}"]
+        confirmed = False
+    if confirmed:
+        v = trace["violation"]
+        out.print(
+            f"{trace_file}: confirmed ({len(trace['steps'])} steps replayed against {path}; "
+            f"violation at step {v['step']}: {v['what']})",
+            markup=False,
+        )
+        raise typer.Exit(OK)
+    out.print(f"{trace_file}: not confirmed ({len(problems)} problem(s)):", markup=False)
+    for problem in problems:
+        out.print(f"  {problem}", markup=False)
+    raise typer.Exit(VIOLATED)
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``trace`` sub-app to ``app``."""
+    sub = typer.Typer(
+        help="Show and replay counterexample traces (syncguard-trace/1).",
+        no_args_is_help=True,
+        context_settings={"help_option_names": ["-h", "--help"]},
+    )
+    sub.command("show")(show)
+    sub.command("replay")(replay_command)
+    app.add_typer(sub, name="trace")

@@ -1,0 +1,272 @@
+"""Checks run in a child process, so a budget is a hard stop and Ctrl-C is prompt.
+
+z3 can overrun its own timeouts, and a long solver call does not return to Python to notice
+a ``KeyboardInterrupt``. :class:`IsolatedChecker` therefore runs each
+:func:`~syncguard.verifier.check` in a worker process (``multiprocessing``, spawn context:
+nothing of the parent's state is inherited), waits for it with a deadline, and kills the
+worker when the deadline passes (the verdict is then ``unknown``, "budget of S s exhausted")
+or when the parent is interrupted (the ``KeyboardInterrupt`` is re-raised after the kill,
+never turned into a verdict). A killed worker is replaced by a fresh one for the next check;
+one that survives is reused, so a scenario is loaded once per worker and the import of z3 is
+paid once.
+
+Test-only hook: when the environment variable ``SYNCGUARD_TEST_SLEEP`` is set to a number of
+seconds, the worker sleeps that long (without looking at any budget, like a solver call that
+overruns) before each check. The tests of the hard stop and of Ctrl-C use it; nothing else does.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
+from typing import Any
+
+from syncguard.scenario import Scenario, load_scenario
+from syncguard.verifier.check import Verdict, _bound, _provenance, check
+from syncguard.verifier.properties import PropertySpec
+from syncguard.verifier.search import Coverage
+from syncguard.verifier.trace import mission_for
+
+TEST_SLEEP_ENV = "SYNCGUARD_TEST_SLEEP"
+"""Environment variable of the test-only sleep hook (seconds, in the worker, before a check)."""
+
+GRACE_SECONDS = 0.5
+"""How long after its budget a check may still answer by itself before it is killed."""
+
+START_SECONDS = 120.0
+"""How long a new worker may take to start (import syncguard and z3)."""
+
+_POLL = 0.05
+
+
+@dataclass(frozen=True)
+class Task:
+    """One check for the worker: the scenario file (with the hash the parent loaded), the
+    property, and the entry's ``expect`` and position."""
+
+    path: str
+    sha256: str
+    spec: PropertySpec
+    budget_seconds: float | None = None
+    expect: str | None = None
+    line: int = 0
+    column: int = 0
+
+
+@dataclass(frozen=True)
+class CheckFailure:
+    """A check that gave no verdict because of a bug (an exception in the worker, or the worker
+    died). Never a verdict: the command reports it as an internal error."""
+
+    message: str
+    details: str = ""
+    seconds: float = 0.0
+
+
+Progress = Callable[[int, int], None]
+"""Called with (runs covered, states explored) while a check runs."""
+
+
+def _worker(conn: Connection) -> None:  # pragma: no cover - runs in the child process
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and kills us
+    scenarios: dict[tuple[str, str], Scenario] = {}
+    conn.send(("ready",))
+    while True:
+        try:
+            task = conn.recv()
+        except (EOFError, OSError):
+            return
+        if task is None:
+            return
+        try:
+            conn.send(("verdict", _run_task(conn, task, scenarios)))
+        except BaseException as exc:
+            conn.send(("error", f"{type(exc).__name__}: {exc}", traceback.format_exc()))
+
+
+def _run_task(
+    conn: Connection, task: Task, scenarios: dict[tuple[str, str], Scenario]
+) -> Verdict:  # pragma: no cover - runs in the child process
+    sleep = os.environ.get(TEST_SLEEP_ENV)
+    if sleep:
+        time.sleep(float(sleep))
+    key = (task.path, task.sha256)
+    scenario = scenarios.get(key)
+    if scenario is None:
+        scenario = load_scenario(task.path)
+        if scenario.sha256 != task.sha256:
+            raise RuntimeError(f"{task.path} changed while it was being verified")
+        scenarios.clear()
+        scenarios[key] = scenario
+    last = [0.0]
+
+    def progress(coverage: Coverage) -> None:
+        now = time.monotonic()
+        if now - last[0] >= 0.2:
+            last[0] = now
+            conn.send(("progress", coverage.runs, coverage.states))
+
+    return check(
+        scenario,
+        task.spec,
+        budget_seconds=task.budget_seconds,
+        on_progress=progress,
+        expect=task.expect,
+        line=task.line,
+        column=task.column,
+    )
+
+
+def budget_verdict(scenario: Scenario, task: Task, seconds: float) -> Verdict:
+    """The ``unknown`` verdict of a check that was stopped when its budget ran out."""
+    mission = scenario.mission
+    if task.spec.algorithm is not None:
+        mission = mission_for(mission, task.spec.algorithm)
+    budget = task.budget_seconds
+    return Verdict(
+        status="unknown",
+        spec=task.spec,
+        scenario=scenario.path,
+        sha256=scenario.sha256,
+        mission=mission.name,
+        bound=_bound(mission, task.spec),
+        coverage={"method": "explicit", "complete": False},
+        reason=f"budget of {budget:g} s exhausted",
+        expect=task.expect,
+        line=task.line,
+        column=task.column,
+        seconds=seconds,
+        provenance=_provenance(scenario, mission),
+    )
+
+
+class IsolatedChecker:
+    """Runs checks in a worker process with hard time budgets.
+
+    Use as a context manager; :meth:`run` checks one task. ``KeyboardInterrupt`` while a check
+    runs kills the worker and propagates.
+    """
+
+    def __init__(self) -> None:
+        import multiprocessing
+
+        self._ctx = multiprocessing.get_context("spawn")
+        self._proc: BaseProcess | None = None
+        self._conn: Connection | None = None
+
+    def __enter__(self) -> IsolatedChecker:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Stop the worker (politely if it is idle)."""
+        if self._conn is not None and self._proc is not None and self._proc.is_alive():
+            with contextlib.suppress(OSError):
+                self._conn.send(None)
+            self._proc.join(0.5)
+        self.kill()
+
+    def kill(self) -> None:
+        """Kill the worker at once (if any)."""
+        proc, conn = self._proc, self._conn
+        self._proc = self._conn = None
+        if proc is not None and proc.pid is not None:
+            if proc.is_alive():
+                proc.kill()
+            proc.join(2.0)
+        if conn is not None:
+            conn.close()
+
+    def _start(self) -> Connection:
+        if self._conn is not None and self._proc is not None and self._proc.is_alive():
+            return self._conn
+        self.kill()
+        parent, child = self._ctx.Pipe()
+        proc = self._ctx.Process(target=_worker, args=(child,), daemon=True, name="syncguard-check")
+        self._proc, self._conn = proc, parent
+        try:
+            proc.start()
+            child.close()
+            deadline = time.monotonic() + START_SECONDS
+            while not parent.poll(_POLL):
+                if not proc.is_alive() or time.monotonic() > deadline:
+                    raise RuntimeError(f"the checking process did not start (exit {proc.exitcode})")
+            parent.recv()
+        except (EOFError, OSError) as exc:
+            self.kill()
+            raise RuntimeError(f"the checking process did not start ({exc!r})") from exc
+        except BaseException:
+            self.kill()
+            raise
+        return parent
+
+    def run(
+        self, scenario: Scenario, task: Task, on_progress: Progress | None = None
+    ) -> Verdict | CheckFailure:
+        """Check ``task`` (of the loaded ``scenario``) in the worker.
+
+        Returns
+        -------
+        Verdict | CheckFailure
+            The verdict (``unknown`` if the budget ran out), or the failure of a buggy check.
+        """
+        try:
+            conn = self._start()
+        except RuntimeError as exc:
+            return CheckFailure(str(exc))
+        start = time.monotonic()
+        deadline = None
+        if task.budget_seconds is not None:
+            deadline = start + task.budget_seconds + GRACE_SECONDS
+        try:
+            conn.send(task)
+            while True:
+                if conn.poll(_POLL):
+                    try:
+                        message: tuple[Any, ...] = conn.recv()
+                    except (EOFError, OSError):
+                        return self._died(start)
+                    kind = message[0]
+                    if kind == "progress":
+                        if on_progress is not None:
+                            on_progress(int(message[1]), int(message[2]))
+                        continue
+                    if kind == "verdict":
+                        verdict: Verdict = message[1]
+                        return verdict
+                    return CheckFailure(str(message[1]), str(message[2]), time.monotonic() - start)
+                assert self._proc is not None
+                if not self._proc.is_alive():
+                    return self._died(start)
+                if deadline is not None and time.monotonic() > deadline:
+                    self.kill()
+                    return budget_verdict(scenario, task, time.monotonic() - start)
+        except BaseException:
+            self.kill()
+            raise
+
+    def _died(self, start: float) -> CheckFailure:
+        code = None if self._proc is None else self._proc.exitcode
+        self.kill()
+        return CheckFailure(
+            f"the checking process died (exit code {code})", seconds=time.monotonic() - start
+        )
+
+
+__all__ = [
+    "GRACE_SECONDS",
+    "TEST_SLEEP_ENV",
+    "CheckFailure",
+    "IsolatedChecker",
+    "Task",
+    "budget_verdict",
+]
