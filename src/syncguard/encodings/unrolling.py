@@ -62,7 +62,7 @@ class Unrolling:
 
     problem: PlanningProblem
     pin_frozen: bool = True
-    site_chain: bool = True
+    site_chain: bool = False
     text: str = ""
     groups: dict[str, Group] = field(default_factory=dict)
     domains: list[list[tuple[int, ...]]] = field(default_factory=list)

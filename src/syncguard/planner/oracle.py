@@ -79,7 +79,7 @@ def solve(
     *,
     seed: int = 0,
     timeout_ms: int | None = None,
-    site_chain: bool = True,
+    site_chain: bool = False,
 ) -> Result:
     """Run 𝒪 on ``problem``.
 
@@ -93,7 +93,8 @@ def solve(
         z3's per-query budget; an exhausted budget gives :class:`Unknown` (or a
         :class:`Solution` that is not proven optimal).
     site_chain
-        Encode sites with "visited by step t" chains (default) or one flat clause per bound.
+        Encode sites with "visited by step t" chains, or (default, measured faster in
+        benchmarks/RESULTS.md) one flat clause per site and bound.
 
     Returns
     -------
