@@ -144,10 +144,19 @@ def families(specs: list[tuple[int, int, int, int, bool]], limit: float, peer: b
             )
 
 
-def _study_job(spec: tuple[int, int, int, int, bool], level: float, seed: int, q: Any) -> None:
+def _study_job(
+    spec: tuple[int, int, int, int, bool], level: float, seed: int, hint: bool, q: Any
+) -> None:
+    import dataclasses
+
+    import syncguard.planner.planner as planner_module
     from syncguard.executor import random_level, run_with
     from syncguard.model import Envelope, Mission
     from syncguard.planner import SyncPlanner
+
+    if not hint:  # the alternative to measure against: no reuse of the previous plan
+        original = planner_module.planning_problem
+        planner_module.planning_problem = lambda r: dataclasses.replace(original(r), hint=None)
 
     size, agents, horizon, sites, energy = spec
     base = grid_mission(size, agents, horizon, sites, energy=energy, seed=seed)
@@ -170,6 +179,7 @@ def _study_job(spec: tuple[int, int, int, int, bool], level: float, seed: int, q
             "median_s": statistics.median(per_call),
             "max_s": max(per_call),
             "first_s": per_call[0],
+            "total_s": sum(per_call),
             "build_share": sum(r.stats.build_seconds for _, r in planner.calls)
             / max(1e-9, sum(r.stats.solve_seconds for _, r in planner.calls)),
         }
@@ -177,19 +187,24 @@ def _study_job(spec: tuple[int, int, int, int, bool], level: float, seed: int, q
 
 
 def run_study(specs: list[tuple[int, int, int, int, bool]], limit: float) -> None:
-    print("| instance | planner calls | median s / call | first call s | max s | build/solve |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "| instance | reuse | planner calls | median s / call | first call s | max s | "
+        "total s | build/solve |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     for spec in specs:
         name = _label(spec)
-        r = _isolated(_study_job, (spec, 0.1, 0), limit)
-        if "calls" not in r:
-            print(f"| {name} | {r['status']} | | | | |", flush=True)
-            continue
-        print(
-            f"| {name} | {r['calls']} | {r['median_s']:.2f} | {r['first_s']:.2f} | "
-            f"{r['max_s']:.2f} | {100 * r['build_share']:.0f} % |",
-            flush=True,
-        )
+        for hint in (True, False):
+            r = _isolated(_study_job, (spec, 0.1, 0, hint), limit)
+            reuse = "previous plan as hint" if hint else "none"
+            if "calls" not in r:
+                print(f"| {name} | {reuse} | {r['status']} | | | | | |", flush=True)
+                continue
+            print(
+                f"| {name} | {reuse} | {r['calls']} | {r['median_s']:.2f} | {r['first_s']:.2f} | "
+                f"{r['max_s']:.2f} | {r['total_s']:.1f} | {100 * r['build_share']:.0f} % |",
+                flush=True,
+            )
 
 
 def main() -> None:

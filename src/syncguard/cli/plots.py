@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import statistics
 from collections.abc import Sequence
+from typing import Any
 
 from syncguard.executor import StepRecord
 from syncguard.model import Mission
@@ -237,7 +238,7 @@ def plan_snapshots(
         ax.set_yticks([])
     for ax in list(axes.flat)[len(moments) :]:
         ax.axis("off")
-    seen: dict[str, object] = {}
+    seen: dict[str, Any] = {}
     for ax in axes.flat:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             seen.setdefault(lab, h)

@@ -80,7 +80,8 @@ class Unrolling:
         """Emit the whole formula (idempotent: call once)."""
         p = self.problem
         m = p.mission
-        self._domains()
+        if not self.domains:
+            self._domains()
         for i, agent in enumerate(m.agents):
             self._positions(i, agent)
             if agent.energy is not None:
@@ -157,6 +158,35 @@ class Unrolling:
 
     def _dom(self, i: int, t: int) -> tuple[int, ...]:
         return self.domains[i][t - self.first]
+
+    def makespan_lower_bound(self) -> int | None:
+        """A lower bound on the makespan from the domains alone (no formula needed): every
+        site must wait for the first step at which an allowed agent can stand on it.
+        ``None`` if some site can never be visited."""
+        if not self.domains:
+            self._domains()
+        p = self.problem
+        m = p.mission
+        g = m.graph
+        bound = p.step
+        for site in p.sites:
+            nodes = {g.index(v) for v in site.nodes}
+            first = next(
+                (
+                    t
+                    for t in range(self.first, self.horizon + 1)
+                    if any(
+                        nodes.intersection(self._dom(i, t))
+                        for i, agent in enumerate(m.agents)
+                        if site.kinds is None or agent.kind in site.kinds
+                    )
+                ),
+                None,
+            )
+            if first is None:
+                return None
+            bound = max(bound, first)
+        return bound
 
     # -- positions ------------------------------------------------------------------------
     def _positions(self, i: int, agent: Agent) -> None:

@@ -108,11 +108,21 @@ def solve(
     """
     clock = _Clock()
     t0 = time.perf_counter()
-    unrolling = Unrolling(problem, site_chain=site_chain).build()
+    unrolling = Unrolling(problem, site_chain=site_chain)
+    hint = _usable_hint(problem)
+    if hint is not None and problem.objective == "makespan":
+        # the previous plan still answers and no plan can finish earlier: it is optimal, and
+        # no formula is needed (the usual case once the sites are done)
+        lower = unrolling.makespan_lower_bound()
+        value = makespan(problem, hint)
+        if lower is not None and value <= lower:
+            clock.build += time.perf_counter() - t0
+            return Solution(hint, problem.objective, value, True, clock.stats())
+    unrolling.build()
     session = Z3Session(unrolling.text, seed=seed, timeout_ms=timeout_ms)
     clock.build += time.perf_counter() - t0
     guards = (*unrolling.site_guards, *unrolling.frozen_guards, *unrolling.sync_guards)
-    best = _usable_hint(problem)
+    best = hint
     if best is None:
         answer = _check(session, guards, clock)
         if answer == "unknown":
