@@ -178,21 +178,7 @@ class Executor:
         aborts = list(state.aborts)
 
         # 2. Recover (Alg. 2, at the agent, on its own transition system).
-        eigen_plans = list(state.eigen)
-        recoveries: list[Recovery] = []
-        unrecoverable: list[str] = []
-        for i, agent in enumerate(m.agents):
-            plan_i = eigen_plans[i]
-            if agent.name in lost or plan_i is None:
-                continue
-            if not deviates(joint[i], plan_i.at(k)):
-                continue
-            rec = recover(agent, m.graph, joint[i], plan_i, k)
-            if rec is None:
-                unrecoverable.append(agent.name)
-            else:
-                recoveries.append(rec)
-                eigen_plans[i] = plan_i.splice(rec.path, k)
+        eigen_plans, recoveries, unrecoverable = self._recover(state, ex)
 
         # 3. Sync on the realized joint state; uploads.
         synced = tuple(a for a in self._names if a not in lost and m.in_sync(a, joint))
@@ -252,8 +238,8 @@ class Executor:
             realized=joint,
             intended=ex.intended,
             disturbances=ex.applied,
-            recoveries=tuple(recoveries),
-            unrecoverable=tuple(unrecoverable),
+            recoveries=recoveries,
+            unrecoverable=unrecoverable,
             lost=tuple(newly_lost),
             synced=synced,
             uploads=tuple(uploads),
@@ -283,6 +269,38 @@ class Executor:
             records=(*state.records, record),
             finished=k == m.horizon,
         )
+
+    def recoveries_after(
+        self, state: ExecState, events: Iterable[DisturbanceEvent]
+    ) -> tuple[JointState, tuple[Recovery, ...], tuple[str, ...]]:
+        """Sub-steps 1–2 only (no sync, no planner): where everyone ends up after the next
+        step with ``events``, Algorithm 2's recoveries, and the agents it cannot recover."""
+        ex = self._execute(state, events)
+        _, recoveries, unrecoverable = self._recover(state, ex)
+        return ex.joint, recoveries, unrecoverable
+
+    def _recover(
+        self, state: ExecState, ex: _Executed
+    ) -> tuple[list[AgentPlan | None], tuple[Recovery, ...], tuple[str, ...]]:
+        """Sub-step 2: every agent off its eigen plan recovers (Alg. 2) or is unrecoverable."""
+        m = self.mission
+        k = state.step + 1
+        eigen_plans = list(state.eigen)
+        recoveries: list[Recovery] = []
+        unrecoverable: list[str] = []
+        for i, agent in enumerate(m.agents):
+            plan_i = eigen_plans[i]
+            if agent.name in ex.lost or plan_i is None:
+                continue
+            if not deviates(ex.joint[i], plan_i.at(k)):
+                continue
+            rec = recover(agent, m.graph, ex.joint[i], plan_i, k)
+            if rec is None:
+                unrecoverable.append(agent.name)
+            else:
+                recoveries.append(rec)
+                eigen_plans[i] = plan_i.splice(rec.path, k)
+        return eigen_plans, tuple(recoveries), tuple(unrecoverable)
 
     def check_events(self, state: ExecState, events: Iterable[DisturbanceEvent]) -> None:
         """Raise :class:`DisturbanceError` unless ``events`` can all happen at the next step

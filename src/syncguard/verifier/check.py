@@ -371,14 +371,13 @@ def _check_recoverability(
             for event in options:
                 if deadline is not None and time.monotonic() > deadline:
                     raise BudgetExceeded("time budget exhausted")
-                try:
-                    after = executor.step(before, (event,))
+                try:  # sub-steps 1-2 suffice: recovery happens before any replan
+                    _, recoveries, _ = executor.recoveries_after(before, (event,))
                 except DisturbanceError:
                     continue
                 checked += 1
-                rec = after.records[-1]
-                n_star = recovery_of(rec, agent)
-                bound = recovery_bound(mission, spec, after.records, k, agent)
+                n_star = next((r.n_star for r in recoveries if r.agent == agent), None)
+                bound = recovery_bound(mission, spec, before.records, k, agent)
                 row = profile.setdefault(
                     (agent, k),
                     {
@@ -400,6 +399,7 @@ def _check_recoverability(
                         + ("unrecoverable" if n_star is None else f"recovered in n* = {n_star}")
                         + ("" if bound is None else f", bound {bound}")
                     )
+                    after = executor.step(before, (event,))
                     first_bad = (after, {"step": k, "agent": agent, "what": what})
     rows = [profile[key] for key in sorted(profile, key=lambda x: (mission.index(x[0]), x[1]))]
     cov = {
