@@ -9,9 +9,10 @@ from __future__ import annotations
 import contextlib
 import json
 import sys
+import time
 from collections import Counter
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 from pathlib import Path, PurePath
 from typing import Annotated
@@ -30,7 +31,7 @@ from rich.table import Table
 
 from syncguard.cli import output
 from syncguard.cli.common import write_json
-from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, OK, UNKNOWN, VIOLATED
+from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, INTERRUPTED, OK, UNKNOWN, VIOLATED
 from syncguard.model.exceptions import Problem, ScenarioError
 from syncguard.scenario import CheckSpec, Scenario, load_scenario
 from syncguard.verifier import PROPERTIES, PropertySpec
@@ -241,7 +242,15 @@ def verify(
             task = Task(
                 loaded.path, loaded.sha256, job.spec, timeout, job.expect, job.line, job.column
             )
-            outcome = checker.run(loaded, task, show)
+            started = time.monotonic()
+            try:
+                outcome = checker.run(loaded, task, show)
+            except KeyboardInterrupt:
+                # the worker is already killed; say so, and report nothing as a verdict
+                err.print("interrupted", markup=False)
+                raise typer.Exit(INTERRUPTED) from None
+            if not isinstance(outcome, CheckFailure):  # the time a person waited for it
+                outcome = replace(outcome, seconds=time.monotonic() - started)
             verdict = None if isinstance(outcome, CheckFailure) else outcome
             failure = outcome if isinstance(outcome, CheckFailure) else None
             trace_path = None
