@@ -1,0 +1,241 @@
+"""``syncguard trace show`` and ``syncguard trace replay``."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from syncguard.cli.main import run
+from syncguard.cli.trace_cmd import parse_steps, plan_state, state_text
+
+EXAMPLES = Path(__file__).parent / "data" / "examples"
+E1 = EXAMPLES / "e1_line_depot.yaml"
+DESIGN = EXAMPLES / "design_fig2_demo.yaml"
+
+
+def cli(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    code = run(list(args))
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+@pytest.fixture(scope="module")
+def traces(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The traces of E1 and the design example, written by ``verify`` (scenario paths as
+    given: absolute)."""
+    out = tmp_path_factory.mktemp("traces")
+    assert run(["verify", str(E1), "--out-dir", str(out)]) == 0
+    assert run(["verify", str(DESIGN), "--out-dir", str(out)]) == 1
+    return out
+
+
+def _load(path: Path) -> dict[str, Any]:
+    data: dict[str, Any] = json.loads(path.read_text("utf-8"))
+    return data
+
+
+def _write(path: Path, data: dict[str, Any]) -> Path:
+    path.write_text(json.dumps(data, indent=1), "utf-8")
+    return path
+
+
+SYNC = "e1_line_depot.2.sync.trace.json"
+RECOVER = "design_fig2_demo.3.recoverability.trace.json"
+
+
+def _rows(out: str) -> list[int]:
+    """The step numbers of the table's rows."""
+    steps = []
+    for line in out.splitlines():
+        cells = [c.strip() for c in line.split("│")]
+        if len(cells) > 2 and cells[1].split(" ")[0].isdigit():
+            steps.append(int(cells[1].split(" ")[0]))
+    return steps
+
+
+def test_show_header_table_and_violation(capsys: pytest.CaptureFixture[str], traces: Path) -> None:
+    data = _load(traces / SYNC)
+    code, out, err = cli(capsys, "trace", "show", str(traces / SYNC))
+    assert code == 0, err
+    v = data["violation"]
+    assert "property: sync agent=U; verdict: violated (planner alg3" in out
+    assert f"violation at step 4, agent U: {v['what']}" in out
+    assert v["what"].startswith("U is not in sync at k* = 4")
+    event = data["disturbances"][0]
+    k = event["step"]
+    assert f"disturbances: step {k} U to {event['to']}" in out
+    assert _rows(out) == [0, 1, 2, 3, 4, 5, 6]
+    assert " 4 ✗ │" in out and "✗ VIOLATION" in out
+    # the disturbed step: intended → actual, the recovery, the sync mark and the upload
+    rec = data["steps"][k]
+    d = rec["disturbances"][0]
+    assert f"disturbed {state_text(d['intended'])} → {state_text(d['actual'])}" in out
+    r = rec["recoveries"][0]
+    assert f"recovers n*={r['n_star']}: " + " ".join(state_text(x) for x in r["path"]) in out
+    assert "U" in rec["synced"] and f"{state_text(rec['realized']['U'])} *" in out
+    assert f"uploads ({', '.join(rec['uploads'][0]['sites'])})" in out
+    # eigen / belief / plan as held for that step (the intended state), open/confirmed sites
+    held = plan_state(data["steps"][k - 1]["eigen"]["U"], k)
+    assert held == d["intended"]
+    x = state_text(held)
+    assert f"e:{x} b:{x} p:{x}" in out
+    first = rec["confirmed"][0]
+    assert f"confirmed: {first}" in out and f"confirmed +{first}" in out
+    assert f"open: {', '.join(rec['working_set'])}" in out
+    assert f"visits {first}" in out
+    assert out.rstrip().endswith("7 of 7 step(s) shown")
+
+
+def test_show_changes_agent_and_steps(capsys: pytest.CaptureFixture[str], traces: Path) -> None:
+    code, out, _ = cli(capsys, "trace", "show", str(traces / SYNC), "--changes")
+    assert code == 0
+    # 0 start; 2 visits a site; 3 disturbance, recovery, sync; 4 the violation; 5 the other site
+    assert _rows(out) == [0, 2, 3, 4, 5]
+    code, out, _ = cli(capsys, "trace", "show", str(traces / RECOVER), "--agent", "A1")
+    assert code == 0
+    header = next(line for line in out.splitlines() if "step" in line and "A1" in line)
+    assert "A2" not in header and " G " not in header
+    code, out, _ = cli(capsys, "trace", "show", str(traces / RECOVER), "--steps", "2:4")
+    assert code == 0 and _rows(out) == [2, 3, 4]
+    code, out, _ = cli(capsys, "trace", "show", str(traces / RECOVER), "--steps", "10:")
+    assert code == 0 and _rows(out) == [10, 11, 12]
+    data = _load(traces / RECOVER)
+    k = data["violation"]["step"]
+    code, out, _ = cli(capsys, "trace", "show", str(traces / RECOVER), "--steps", str(k))
+    assert code == 0 and _rows(out) == [k]
+    d = data["steps"][k]["disturbances"][0]
+    assert f"disturbed {state_text(d['intended'])} → {state_text(d['actual'])}" in out
+    assert f"recovers n*={data['steps'][k]['recoveries'][0]['n_star']}" in out
+
+
+def test_parse_steps() -> None:
+    assert parse_steps(None, 6) == (0, 6)
+    assert parse_steps("2:4", 6) == (2, 4)
+    assert parse_steps(":3", 6) == (0, 3)
+    assert parse_steps("3:", 6) == (3, 6)
+    assert parse_steps("5", 6) == (5, 5)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--steps", "a:b"], "--steps: expected A:B"),
+        (["--steps", "4:2"], "is an empty range"),
+        (["--agent", "Z"], "--agent: unknown agent 'Z' (agents: U)"),
+    ],
+)
+def test_show_bad_options_exit_2(
+    capsys: pytest.CaptureFixture[str], traces: Path, args: list[str], message: str
+) -> None:
+    code, _, err = cli(capsys, "trace", "show", str(traces / SYNC), *args)
+    assert code == 2 and message in err
+
+
+def test_bad_trace_files_are_located_exit_2(
+    capsys: pytest.CaptureFixture[str], traces: Path, tmp_path: Path
+) -> None:
+    broken = tmp_path / "broken.json"
+    broken.write_text('{\n  "format": "syncguard-trace/1",\n  "steps": [1, 2,]\n}\n', "utf-8")
+    for command in ("show", "replay"):
+        code, _, err = cli(capsys, "trace", command, str(broken))
+        assert code == 2
+        assert f"{broken}:3:18: invalid JSON:" in err
+    code, _, err = cli(capsys, "trace", "show", str(tmp_path / "missing.json"))
+    assert code == 2 and "missing.json: no such file" in err
+    data = _load(traces / SYNC)
+    data["steps"][3]["realized"]["U"]["node"] = 7
+    del data["violation"]
+    bad = _write(tmp_path / "schema.json", data)
+    code, _, err = cli(capsys, "trace", "show", str(bad))
+    assert code == 2
+    assert f"{bad}: (top level): 'violation' is a required property" in err
+    assert f"{bad}: steps[3].realized.U.node: 7 is not of type 'string'" in err
+    other = _write(tmp_path / "other.json", {"format": "syncguard-trace/9"})
+    code, _, err = cli(capsys, "trace", "replay", str(other))
+    assert code == 2 and "is not syncguard-trace/1" in err
+
+
+def test_replay_of_genuine_traces_is_confirmed(
+    capsys: pytest.CaptureFixture[str], traces: Path
+) -> None:
+    for trace in sorted(traces.iterdir()):
+        code, out, err = cli(capsys, "trace", "replay", str(trace))
+        assert code == 0, out + err
+        assert f"{trace}: confirmed" in out
+
+
+def test_replay_finds_the_scenario_next_to_the_trace_directory(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``verify`` run in a project directory with a relative path; ``replay`` from elsewhere
+    finds the scenario relative to the parent of ``syncguard-traces/`` (or ``--scenario``)."""
+    project = tmp_path / "project"
+    (project / "cases").mkdir(parents=True)
+    shutil.copy(E1, project / "cases" / "e1.yaml")
+    monkeypatch.chdir(project)
+    assert run(["verify", "cases/e1.yaml", "--property", "sync", "--agent", "U"]) == 1
+    trace = project / "syncguard-traces" / "e1.0.sync.trace.json"
+    assert _load(trace)["scenario"]["path"] == "cases/e1.yaml"
+    monkeypatch.chdir(tmp_path)
+    capsys.readouterr()
+    code, out, _ = cli(capsys, "trace", "replay", str(trace))
+    assert code == 0 and "confirmed" in out
+    code, out, _ = cli(capsys, "trace", "replay", str(trace), "--scenario", str(E1))
+    assert code == 0 and "confirmed" in out
+    code, _, err = cli(capsys, "trace", "replay", str(trace), "--scenario", "nope.yaml")
+    assert code == 2 and "nope.yaml: no such file" in err
+
+
+def _tamper(data: dict[str, Any], how: str) -> None:
+    if how == "realized node":
+        data["steps"][2]["realized"]["U"]["node"] = "n1"
+    elif how == "violation step":
+        data["violation"]["step"] = 5
+    elif how == "disturbance":
+        data["disturbances"][0]["to"] = "n0"
+    elif how == "plan":
+        state = data["steps"][3]["plan"]["agents"]["U"][1]
+        state["node"] = "n0" if state["node"] != "n0" else "n4"
+    elif how == "sha256":
+        data["scenario"]["sha256"] = "0" * 64
+    elif how == "unknown node":
+        data["steps"][1]["realized"]["U"]["node"] = "nowhere"
+
+
+@pytest.mark.parametrize(
+    "how", ["realized node", "violation step", "disturbance", "plan", "sha256", "unknown node"]
+)
+def test_replay_of_a_tampered_trace_exits_1(
+    capsys: pytest.CaptureFixture[str], traces: Path, tmp_path: Path, how: str
+) -> None:
+    data = _load(traces / SYNC)
+    _tamper(data, how)
+    tampered = _write(tmp_path / "tampered.json", data)
+    code, out, err = cli(capsys, "trace", "replay", str(tampered), "--scenario", str(E1))
+    assert code == 1, out + err
+    assert "not confirmed" in out
+    problems = [line.strip() for line in out.splitlines()[1:]]
+    assert problems
+    if how == "realized node":
+        assert "step 2: the replayed record differs from the trace" in problems
+    if how == "violation step":
+        assert any("not as claimed" in p for p in problems)
+    if how == "sha256":
+        assert any("SHA-256 differs" in p for p in problems)
+
+
+def test_show_a_plan_violation_at_step_0(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    out_dir = tmp_path / "t"
+    assert run(["verify", str(EXAMPLES / "e3_no_energy.yaml"), "--out-dir", str(out_dir)]) == 0
+    capsys.readouterr()
+    code, out, _ = cli(capsys, "trace", "show", str(out_dir / "e3_no_energy.0.plan.trace.json"))
+    assert code == 0
+    assert "violation at step 0: no plan from step 0 within horizon 6" in out
+    assert "no plan: no plan from step 0" in out
+    assert "outcome: task not done; aborts: step 0: no initial plan" in out
