@@ -76,7 +76,7 @@ def _cpsat_job(spec: tuple[int, int, int, int, bool], seed: int, q: Any) -> None
     size, agents, horizon, sites, energy = spec
     mission = grid_mission(size, agents, horizon, sites, energy=energy, seed=seed)
     t0 = time.perf_counter()
-    u = Unrolling(initial_problem(mission)).build()
+    u = Unrolling(initial_problem(mission), site_chain=True).build()  # the peer reads the chains
     text_s = time.perf_counter() - t0
     r = solve_makespan(u)
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
