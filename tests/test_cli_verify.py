@@ -332,3 +332,39 @@ def test_an_exception_in_the_check_is_an_internal_error_exit_4(tmp_path: Path) -
     err = done.stderr.decode("utf-8")
     assert "internal error" in err and "please report it" in err
     assert "error" in done.stdout.decode("utf-8")
+
+
+def test_progress_is_shown_on_a_terminal(tmp_path: Path) -> None:
+    import pty
+    import select
+
+    master, slave = pty.openpty()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "syncguard", "verify", str(E3), "--format", "json"],
+        cwd=tmp_path,
+        env=_env(**{TEST_SLEEP_ENV: "1.5", "TERM": "xterm", "COLUMNS": "120"}),
+        stdout=subprocess.PIPE,
+        stderr=slave,
+    )
+    os.close(slave)
+    chunks = []
+    try:
+        while True:
+            ready, _, _ = select.select([master], [], [], 0.2)
+            if ready:
+                try:
+                    data = os.read(master, 4096)
+                except OSError:
+                    break
+                if not data:
+                    break
+                chunks.append(data)
+            elif proc.poll() is not None:
+                break
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        os.close(master)
+    assert proc.returncode == 0
+    shown = b"".join(chunks).decode("utf-8", "replace")
+    assert f"{E3}: plan" in shown and "0/1" in shown
+    assert json.loads(out)[0]["status"] == "violated"  # stdout stays clean JSON
