@@ -113,3 +113,15 @@ def test_fig2_without_disturbance_has_no_recovery() -> None:
     assert all(not r.recoveries and not r.disturbances for r in result.records)
     assert result.records[2].synced == ("G", "A2")  # A2 syncs at D1 as planned
     assert result.outcome.task_time == 5
+
+
+def test_fig2_checks_give_their_expected_verdicts(tmp_path: Path) -> None:
+    """`verify` on the case study: every `check:` entry matches its `expect` (exit 0), and the
+    four violations come with traces that replay."""
+    from syncguard.cli.main import run as cli
+
+    assert cli(["verify", str(SCENARIO), "--out-dir", str(tmp_path), "--format", "json"]) == 0
+    traces = sorted(tmp_path.glob("*.trace.json"))
+    assert len(traces) == 4
+    for trace in traces:
+        assert cli(["trace", "replay", str(trace), "--scenario", str(SCENARIO)]) == 0

@@ -58,5 +58,15 @@ planner: {algorithm: alg3, objective: makespan, replan_every: 1, seed: 0}
 disturbances:
   envelope: {agents: [A1, A2], steps: [1, 6], radius: 1, energy_loss: 0, max_events: 1}
   schedule: [{step: 2, agent: A2, to: e3}]
-check:
+check:                           # what the verifier finds (case_studies/README.md explains each)
   - {property: plan, expect: holds}
+  - {property: theorem1, expect: holds}
+  - {property: theorem1, assume: none, expect: holds}
+  - {property: sync, agent: A2, expect: holds}
+  - {property: sync, agent: A2, assume: none, expect: violated}   # pushed back at step 1 or 2
+  - {property: sync, agent: A1, expect: violated}   # a push *ahead* onto D3 at step 3: early sync
+  - {property: satisfaction, agent: A1, expect: vacuous}   # no site before A1's k* = 4
+  - {property: satisfaction, agent: A1, from: 4, expect: violated}   # a push before `from`
+  - {property: theorem2, expect: vacuous}   # no agent visits a site before its next sync
+  - {property: theorem2, from: 4, expect: holds}
+  - {property: recoverability, until_sync: true, expect: violated}
