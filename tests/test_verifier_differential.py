@@ -1,0 +1,260 @@
+"""The verifier against the independent explicit checker (tests/explicit_checker.py) on random
+tiny scenarios: ≤ 3 agents, ≤ 7 nodes, H ≤ 5, envelopes with max_events ≤ 2.
+
+Every generated scenario is checked for all six properties (random agent, ``from``,
+``assume`` and recoverability bound); the two statuses must be equal and every ``violated``
+verdict's trace must replay: 500 scenarios, 3000 property checks. A disagreement that the known
+verifier bug explains (an agent lost in sub-step 6 still stood on its node at that step; see
+tests/data/verifier/known_bugs/) is collected in ``KNOWN_BUG_HITS`` instead of failing here:
+test_verifier_properties.py holds the strict xfail for it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+import explicit_checker
+from explicit_checker import Spec, System, check_explicit
+from syncguard.model import (
+    Agent,
+    AtRegion,
+    Energy,
+    Envelope,
+    Graph,
+    Mission,
+    PlannerConfig,
+    Recharge,
+    SyncClause,
+    TaskSite,
+    TaskUpdate,
+    WithAgent,
+)
+from syncguard.scenario import Scenario
+from syncguard.verifier import PropertySpec, check, replay
+
+NAMES = ("A", "B", "C")
+
+
+@dataclass(frozen=True)
+class Drawn:
+    """A generated scenario and the checks to run on it."""
+
+    scenario: Scenario
+    specs: tuple[Spec, ...]
+
+
+def _connected_subset(data: st.DataObject, adjacent: dict[str, set[str]], start: str, size: int):
+    reached = [start]
+    while len(reached) < size:
+        frontier = sorted({u for v in reached for u in adjacent[v]} - set(reached))
+        if not frontier:
+            break
+        reached.append(data.draw(st.sampled_from(frontier)))
+    return frozenset(reached)
+
+
+def draw_scenario(data: st.DataObject, *, envelope_prob: bool = True) -> Drawn:
+    n = data.draw(st.integers(3, 7), label="nodes")
+    nodes = tuple(f"n{i}" for i in range(n))
+    edges = set()
+    for j in range(1, n):
+        edges.add((nodes[data.draw(st.integers(0, j - 1))], nodes[j]))
+    for _ in range(data.draw(st.integers(0, 2))):
+        a, b = data.draw(st.sampled_from(nodes)), data.draw(st.sampled_from(nodes))
+        if a != b and (a, b) not in edges and (b, a) not in edges:
+            edges.add((a, b))
+    adjacent: dict[str, set[str]] = {v: set() for v in nodes}
+    for a, b in edges:
+        adjacent[a].add(b)
+        adjacent[b].add(a)
+    horizon = data.draw(st.sampled_from((2, 3, 4, 4, 5, 5)), label="H")
+    count = data.draw(st.integers(1, 3), label="agents")
+    names = NAMES[:count]
+    regions: dict[str, frozenset[str]] = {}
+
+    def node_set(lo: int, hi: int) -> frozenset[str]:
+        return frozenset(data.draw(st.lists(st.sampled_from(nodes), min_size=lo, max_size=hi)))
+
+    agents = []
+    for name in names:
+        kind = data.draw(st.sampled_from(("uav", "ugv")))
+        start = data.draw(st.sampled_from(nodes))
+        allowed = frozenset(nodes)
+        if data.draw(st.integers(0, 3)) == 0:
+            allowed = _connected_subset(data, adjacent, start, data.draw(st.integers(2, n)))
+            regions[f"nodes_{name}"] = allowed
+        energy = None
+        if data.draw(st.booleans()):
+            capacity = data.draw(st.integers(1, 5))
+            recharge = None
+            if data.draw(st.booleans()):
+                at = node_set(0, 2)
+                others = [a for a in names if a != name]
+                with_ = (
+                    tuple(data.draw(st.lists(st.sampled_from(others), max_size=1, unique=True)))
+                    if others
+                    else ()
+                )
+                if at:
+                    regions[f"charge_{name}"] = at
+                recharge = Recharge(
+                    data.draw(st.integers(1, 2)), at, f"charge_{name}" if at else None, with_
+                )
+            energy = Energy(
+                capacity,
+                data.draw(st.sampled_from((capacity, capacity, max(1, capacity - 1)))),
+                1,
+                data.draw(st.sampled_from((0, 0, 1))),
+                recharge,
+            )
+        agents.append(Agent(name, kind, start, allowed, energy))
+    sync: dict[str, tuple[SyncClause, ...]] = {}
+    for name in names:
+        if data.draw(st.integers(0, 4)) < 3:
+            clauses: list[SyncClause] = []
+            for j in range(data.draw(st.integers(1, 2))):
+                others = [a for a in names if a != name]
+                if others and data.draw(st.booleans()):
+                    clauses.append(WithAgent(data.draw(st.sampled_from(others))))
+                else:
+                    region = f"sync_{name}_{j}"
+                    regions[region] = node_set(1, 2)
+                    clauses.append(AtRegion(region, regions[region]))
+            sync[name] = tuple(clauses)
+    kinds_choice = st.sampled_from((None, None, None, frozenset({"uav"})))
+    starts = {a.start for a in agents}
+    away = [v for v in nodes if v not in starts]
+
+    def site_nodes() -> frozenset[str]:
+        if away and data.draw(st.integers(0, 5)) > 0:  # mostly not satisfied at step 0
+            return frozenset(data.draw(st.lists(st.sampled_from(away), min_size=1, max_size=2)))
+        return node_set(1, 2)
+
+    tasks = tuple(
+        TaskSite(f"s{j}", site_nodes(), data.draw(kinds_choice))
+        for j in range(data.draw(st.integers(1, 3)))
+    )
+    updates: tuple[TaskUpdate, ...] = ()
+    if data.draw(st.integers(0, 3)) == 0:
+        step = data.draw(st.integers(1, horizon))
+        add = (TaskSite("t0", site_nodes(), None),) if data.draw(st.booleans()) else ()
+        remove = (
+            (data.draw(st.sampled_from([s.id for s in tasks])),) if data.draw(st.booleans()) else ()
+        )
+        if add or remove:
+            updates = (TaskUpdate(step, add, remove),)
+    planner = PlannerConfig(
+        data.draw(st.sampled_from(("alg1", "alg3"))),
+        data.draw(st.sampled_from(("makespan", "makespan", "makespan", "energy"))),
+        data.draw(st.sampled_from((1, 1, 1, 1, 2))),
+        0,
+    )
+    envelope = None
+    if data.draw(st.integers(0, 6)) > 0:
+        chosen = set(data.draw(st.lists(st.sampled_from(names), min_size=1, max_size=2)))
+        env_agents = tuple(a for a in names if a in chosen)
+        first = data.draw(st.integers(1, horizon))
+        last = data.draw(st.integers(first, min(horizon, first + 2)))
+        max_events = data.draw(st.sampled_from((0, 1, 1, 1, 2, 2)))
+        if max_events == 2 and (last - first + 1) * len(env_agents) > 4:
+            last = first + max(0, 4 // len(env_agents) - 1)
+        loss = data.draw(st.integers(0, 1))
+        radius = data.draw(st.sampled_from((1, 1, 1, 0))) if loss else 1
+        envelope = Envelope(env_agents, first, last, radius, loss, max_events)
+    mission = Mission(
+        name="generated",
+        horizon=horizon,
+        graph=Graph(nodes, tuple(sorted(edges)), {}, regions),
+        agents=tuple(agents),
+        sync=sync,
+        tasks=tasks,
+        task_updates=updates,
+        planner=planner,
+        envelope=envelope,
+    )
+    text = repr(mission)
+    scenario = Scenario(mission, (), "<generated>", hashlib.sha256(text.encode()).hexdigest(), text)
+    frm = st.one_of(st.just(0), st.integers(0, horizon))
+    assume = st.sampled_from((None, "none"))
+    if data.draw(st.booleans()):
+        rec = Spec("recoverability", max_steps=data.draw(st.integers(0, 3)))
+    else:
+        rec = Spec("recoverability", until_sync=True)
+    if envelope is not None and data.draw(st.integers(0, 3)) == 0:
+        who = data.draw(st.sampled_from(envelope.agents))
+        rec = Spec(rec.name, who, 0, None, rec.max_steps, rec.until_sync)
+    specs = (
+        Spec("plan"),
+        Spec("theorem1", from_step=data.draw(frm), assume=data.draw(assume)),
+        Spec("sync", data.draw(st.sampled_from(names)), data.draw(frm), data.draw(assume)),
+        Spec("satisfaction", data.draw(st.sampled_from(names)), data.draw(frm), data.draw(assume)),
+        Spec("theorem2", from_step=data.draw(frm), assume=data.draw(assume)),
+        rec,
+    )
+    return Drawn(scenario, specs)
+
+
+KNOWN_BUG_HITS: list[str] = []
+"""Disagreements the known verifier bug explains (test_verifier_properties.py, known_bugs/)."""
+
+
+def _explained_by_known_bug(mission: Mission, spec: Spec, status: str) -> bool:
+    """Whether the explicit checker, reading "an agent lost in sub-step 6 is lost at that step
+    already" like the verifier does, gives the verifier's status (the known bug)."""
+    explicit_checker.LATE_LOSS_STANDS = False
+    try:
+        return check_explicit(mission, spec).status == status
+    finally:
+        explicit_checker.LATE_LOSS_STANDS = True
+
+
+def compare(drawn: Drawn) -> list[str]:
+    """Disagreements between the verifier and the explicit checker (empty: they agree); also
+    asserts every violated verdict's trace replays."""
+    mission = drawn.scenario.mission
+    systems: dict[str, System] = {}
+    problems = []
+    for spec in drawn.specs:
+        verdict = check(
+            drawn.scenario,
+            PropertySpec(
+                spec.name, spec.agent, spec.from_step, spec.assume, spec.max_steps, spec.until_sync
+            ),
+        )
+        mine = check_explicit(mission, spec, systems)
+        if verdict.status == "violated":
+            assert verdict.trace is not None
+            confirmed = replay(verdict.trace, mission)
+            assert confirmed.confirmed, confirmed.problems
+        if verdict.status != mine.status and _explained_by_known_bug(mission, spec, verdict.status):
+            KNOWN_BUG_HITS.append(f"{spec}: {drawn.scenario.text}")
+        elif verdict.status != mine.status:
+            problems.append(
+                f"{spec}: verifier {verdict.status} ({verdict.reason}); explicit {mine.status} "
+                f"{dict(mine.kinds)} {mine.reasons} {mine.violating_events}"
+            )
+    return problems
+
+
+SETTINGS = settings(
+    max_examples=500,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+
+
+@SETTINGS
+@given(st.data())
+def test_random_scenarios_agree(data: st.DataObject) -> None:
+    drawn = draw_scenario(data)
+    assert compare(drawn) == []
