@@ -314,8 +314,11 @@ def scenario_text(p: RoadMissionParams | None = None) -> str:
         f"  schedule: [{{step: {p.schedule_step}, agent: {p.schedule_agent}, "
         f"energy_loss: {p.schedule_energy_loss}}}]"
     )
-    w("check:")
+    w("check:                           # the cheap checks; case_studies/README.md has the rest")
     w("  - {property: plan, expect: holds}")
+    w("  - {property: theorem1, expect: holds}")
+    w("  - {property: recoverability, until_sync: true, expect: violated}")
+    w("  - {property: recoverability, max_steps: 3, expect: violated}")
     return "\n".join(out) + "\n"
 
 
