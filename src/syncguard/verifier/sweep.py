@@ -11,14 +11,15 @@ rows do not depend on how many.
 from __future__ import annotations
 
 import multiprocessing as mp
+import weakref
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 from syncguard.executor import random_level, run_with
 from syncguard.model import Mission
-from syncguard.planner import SyncPlanner
 from syncguard.scenario import load_scenario
 from syncguard.verifier.properties import PropertySpec, judge
+from syncguard.verifier.search import CachingPlanner
 
 COLUMNS = ("seed", "level", "task_time", "aborted", "conditions_held", "disturbances", "recoveries")
 
@@ -47,9 +48,16 @@ class SweepRow:
         ]
 
 
+_PLANNERS: weakref.WeakKeyDictionary[Mission, CachingPlanner] = weakref.WeakKeyDictionary()
+
+
 def run_one(mission: Mission, level: float, seed: int) -> SweepRow:
-    """One run of the sweep."""
-    result = run_with(mission, SyncPlanner(mission), random_level(level, seed))
+    """One run of the sweep. Planner answers are cached per mission within a process: every
+    run asks the same first question, and 𝒪 is a function of its problem."""
+    planner = _PLANNERS.get(mission)
+    if planner is None:
+        planner = _PLANNERS[mission] = CachingPlanner(mission)
+    result = run_with(mission, planner, random_level(level, seed))
     verdict = judge(mission, PropertySpec("theorem2"), result.records, final=True)
     return SweepRow(
         seed=seed,
