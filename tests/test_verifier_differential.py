@@ -3,10 +3,7 @@ tiny scenarios: ≤ 3 agents, ≤ 7 nodes, H ≤ 5, envelopes with max_events �
 
 Every generated scenario is checked for all six properties (random agent, ``from``,
 ``assume`` and recoverability bound); the two statuses must be equal and every ``violated``
-verdict's trace must replay: 500 scenarios, 3000 property checks. A disagreement that the known
-verifier bug explains (an agent lost in sub-step 6 still stood on its node at that step; see
-tests/data/verifier/known_bugs/) is collected in ``KNOWN_BUG_HITS`` instead of failing here:
-test_verifier_properties.py holds the strict xfail for it.
+verdict's trace must replay: 500 scenarios, 3000 property checks.
 """
 
 from __future__ import annotations
@@ -21,7 +18,6 @@ from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-import explicit_checker
 from explicit_checker import Spec, System, check_explicit
 from syncguard.model import (
     Agent,
@@ -202,20 +198,6 @@ def draw_scenario(data: st.DataObject, *, envelope_prob: bool = True) -> Drawn:
     return Drawn(scenario, specs)
 
 
-KNOWN_BUG_HITS: list[str] = []
-"""Disagreements the known verifier bug explains (test_verifier_properties.py, known_bugs/)."""
-
-
-def _explained_by_known_bug(mission: Mission, spec: Spec, status: str) -> bool:
-    """Whether the explicit checker, reading "an agent lost in sub-step 6 is lost at that step
-    already" like the verifier does, gives the verifier's status (the known bug)."""
-    explicit_checker.LATE_LOSS_STANDS = False
-    try:
-        return check_explicit(mission, spec).status == status
-    finally:
-        explicit_checker.LATE_LOSS_STANDS = True
-
-
 def compare(drawn: Drawn) -> list[str]:
     """Disagreements between the verifier and the explicit checker (empty: they agree); also
     asserts every violated verdict's trace replays."""
@@ -234,9 +216,7 @@ def compare(drawn: Drawn) -> list[str]:
             assert verdict.trace is not None
             confirmed = replay(verdict.trace, mission)
             assert confirmed.confirmed, confirmed.problems
-        if verdict.status != mine.status and _explained_by_known_bug(mission, spec, verdict.status):
-            KNOWN_BUG_HITS.append(f"{spec}: {drawn.scenario.text}")
-        elif verdict.status != mine.status:
+        if verdict.status != mine.status:
             problems.append(
                 f"{spec}: verifier {verdict.status} ({verdict.reason}); explicit {mine.status} "
                 f"{dict(mine.kinds)} {mine.reasons} {mine.violating_events}"

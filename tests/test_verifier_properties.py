@@ -4,9 +4,9 @@ The scenarios and the reasoning behind each ``expect`` live in tests/data/verifi
 comment at the top of each file); here every ``check:`` entry goes through the Python API and
 through the independent explicit checker (tests/explicit_checker.py), and every violated
 verdict's trace is replayed. The shared examples (tests/data/examples/e*.yaml, copies of
-/work/shared/examples) are asserted the same way. tests/data/verifier/known_bugs/ holds
-scenarios where the verifier is wrong today: their ``expect``s are the right verdicts, and the
-tests are strict xfails.
+/work/shared/examples) are asserted the same way. late_loss_visit.yaml is the regression test
+of a bug the explicit checker found (an agent lost for want of a new plan still satisfied the
+site it stood on at that step).
 """
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ from syncguard.verifier import PROPERTIES, PropertySpec, check, replay
 
 DATA = Path(__file__).parent / "data"
 HAND = sorted((DATA / "verifier").glob("*.yaml"))
-BUGS = sorted((DATA / "verifier" / "known_bugs").glob("*.yaml"))
 EXAMPLES = sorted((DATA / "examples").glob("e*.yaml"))
 
 
@@ -68,7 +67,6 @@ def _explicit(scenario: Scenario, c: CheckSpec) -> str:
 
 HAND_ENTRIES = _entries(HAND)
 EXAMPLE_ENTRIES = _entries(EXAMPLES)
-BUG_ENTRIES = _entries(BUGS)
 
 
 @pytest.mark.parametrize("entry", HAND_ENTRIES, ids=[_id(e) for e in HAND_ENTRIES])
@@ -108,37 +106,8 @@ def test_shared_examples(entry: tuple[Path, int]) -> None:
     assert _explicit(scenario, c) == c.expect
 
 
-@pytest.mark.parametrize("entry", BUG_ENTRIES, ids=[_id(e) for e in BUG_ENTRIES])
-def test_known_bug_checker_is_right(entry: tuple[Path, int]) -> None:
-    """The explicit checker gives the right verdicts on the known-bug scenarios."""
-    path, i = entry
-    scenario = load_scenario(path)
-    c = scenario.checks[i]
-    assert _explicit(scenario, c) == c.expect
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG: properties._visited/_lost_at treat an agent lost in sub-step 6 (in sync, "
-    "unrecoverable, no new plan) as lost at that step, but docs/semantics.md says it did "
-    "satisfy and upload at that step (the executor confirms the site): theorem1/theorem2 "
-    "report a confirmed site unvisited and satisfaction a satisfied site unsatisfied",
-)
-@pytest.mark.parametrize("entry", BUG_ENTRIES, ids=[_id(e) for e in BUG_ENTRIES])
-def test_known_bug_late_loss_visit(entry: tuple[Path, int]) -> None:
-    path, i = entry
-    scenario = load_scenario(path)
-    c = scenario.checks[i]
-    verdict = check(scenario, _spec(c), expect=c.expect)
-    assert verdict.status == c.expect, verdict.reason
-
-
-def test_known_bug_site_is_confirmed_by_the_executor() -> None:
+def test_late_loss_site_is_confirmed_by_the_executor() -> None:
     """The run the verifier calls a counterexample: the executor confirms s1 at step 2."""
-    scenario = load_scenario(DATA / "verifier" / "known_bugs" / "late_loss_visit.yaml")
+    scenario = load_scenario(DATA / "verifier" / "late_loss_visit.yaml")
     verdict = check(scenario, PropertySpec("theorem2", assume="none"))
-    if verdict.trace is None:  # fixed: no counterexample any more
-        return
-    record = replay(verdict.trace, scenario.mission).records[2]
-    assert ("s1", "U") in record.satisfied and "s1" in record.confirmed
-    assert [a.agent for a in record.lost] == ["U"] and "U" in record.synced
+    assert verdict.status == "holds", verdict.reason

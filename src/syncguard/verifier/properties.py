@@ -147,8 +147,18 @@ def _excluded(found: tuple[int, str, int | None], target: int, what: str) -> Jud
     return Judgement("excluded", f"hypothesis fails: {a}'s disturbance at step {k} {how} ({what})")
 
 
+def _out_at(records: Sequence[StepRecord], step: int) -> set[str]:
+    """Agents that take no part at ``step``: lost before it, or lost at it before it could
+    satisfy a site (sub-steps 1–2). An agent lost only for want of a new plan (sub-step 6)
+    was in sync at that step, uploaded, and did satisfy (docs/semantics.md)."""
+    out = {a.agent for r in records[:step] for a in r.lost if a.agent}
+    rec = records[step]
+    out |= {a.agent for a in rec.lost if a.agent and a.agent not in rec.synced}
+    return out
+
+
 def _lost_at(records: Sequence[StepRecord], agent: str, step: int) -> bool:
-    return any(a.agent == agent for r in records[: step + 1] for a in r.lost)
+    return agent in _out_at(records, step)
 
 
 def _visited(
@@ -157,13 +167,10 @@ def _visited(
     """First step ``>= first`` at which a (not lost) allowed agent's realized node is on the
     site."""
     site = mission.site(site_id)
-    lost: set[str] = set()
-    for r in records[:first]:
-        lost |= {a.agent for a in r.lost if a.agent}
     for r in records[first:]:
-        lost |= {a.agent for a in r.lost if a.agent}
+        out = _out_at(records, r.step)
         for agent, x in zip(mission.agents, r.realized, strict=True):
-            if agent.name not in lost and site.satisfied_by(agent.kind, x.node):
+            if agent.name not in out and site.satisfied_by(agent.kind, x.node):
                 return r.step
     return None
 

@@ -1,6 +1,5 @@
-# KNOWN VERIFIER BUG (see tests/test_verifier_properties.py::test_known_bug_late_loss_visit).
-# The expects below are the right verdicts per DESIGN §5 and docs/semantics.md; the verifier
-# currently answers `violated` for all of them.
+# Regression test of a verifier bug the explicit checker found (fixed): an agent lost only in
+# sub-step 6 still satisfied the site it stood on at that step.
 #
 # One always-in-sync UAV on n0 - n1 - n2, battery 3, move 1, wait 1; sites s0 (n1), s1 (n2); H = 3.
 # Plan at 0: n0/3 n1/2 n2/1 then a last step to n1 or n2 with energy 0. Envelope: step 2 only,
@@ -13,8 +12,8 @@
 #  - theorem2 (i_max = U, k* = 1, k' = 1: the disturbance at 2 is outside [0, 1]): holds;
 #  - theorem2 / theorem1 with assume: none: holds (every run visits both sites);
 #  - satisfaction from 1 with assume: none (k* = 2, k' = 2, X̂' = s1; U stands on n2 at 2): holds.
-# The verifier's `_visited` / `_lost_at` count an agent as lost at the step of any recorded
-# loss, so it reports s1 unvisited / not satisfied.
+# (The verifier used to count an agent as lost at the step of any recorded loss, and so
+# reported s1 unvisited / not satisfied.)
 format: syncguard/1
 name: late-loss-visit
 horizon: 3
