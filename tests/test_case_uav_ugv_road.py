@@ -91,6 +91,10 @@ def test_builder_reproduces_the_checked_in_scenario_byte_for_byte(tmp_path: Path
     out = tmp_path / "s.yaml"
     assert main(["-o", str(out)]) == 0
     assert out.read_bytes() == expected
+    deep = SCENARIO.with_name("scenario_deep.yaml").read_bytes()
+    assert main(["--checks", "deep", "-o", str(out)]) == 0
+    assert out.read_bytes() == deep
+    assert deep.split(b"\ncheck:")[0] == expected.split(b"\ncheck:")[0]  # one mission
 
 
 def test_module_entry_point_from_the_repository_root(tmp_path: Path) -> None:

@@ -85,6 +85,9 @@ class RoadMissionParams:
     schedule_step: int = 3
     schedule_agent: str = "A1"
     schedule_energy_loss: int = 1
+    checks: str = "quick"
+    """``quick``: the checks CI runs (minutes); ``deep``: the paper's lemmas and theorems over the
+    whole envelope (tens of minutes; their verdicts are recorded in case_studies/README.md)."""
 
     @property
     def speed_mps(self) -> float:
@@ -314,11 +317,18 @@ def scenario_text(p: RoadMissionParams | None = None) -> str:
         f"  schedule: [{{step: {p.schedule_step}, agent: {p.schedule_agent}, "
         f"energy_loss: {p.schedule_energy_loss}}}]"
     )
-    w("check:                           # the cheap checks; case_studies/README.md has the rest")
-    w("  - {property: plan, expect: holds}")
-    w("  - {property: theorem1, expect: holds}")
-    w("  - {property: recoverability, until_sync: true, expect: violated}")
-    w("  - {property: recoverability, max_steps: 3, expect: violated}")
+    if p.checks == "deep":
+        w("check:                           # the lemmas and theorems over the whole envelope (slow)")
+        w("  - {property: sync, agent: A1, expect: violated}")
+        w("  - {property: satisfaction, agent: A1, expect: violated}")
+        w("  - {property: theorem2}")
+        w("  - {property: sync, agent: A1, assume: none, expect: violated}")
+    else:
+        w("check:                           # the quick checks; scenario_deep.yaml has the rest")
+        w("  - {property: plan, expect: holds}")
+        w("  - {property: theorem1, expect: holds}")
+        w("  - {property: recoverability, until_sync: true, expect: violated}")
+        w("  - {property: recoverability, max_steps: 3, expect: violated}")
     return "\n".join(out) + "\n"
 
 

@@ -52,7 +52,7 @@ planner: {algorithm: alg3, objective: makespan, replan_every: 1, seed: 0}
 disturbances:                    # wind gusts on the UAVs
   envelope: {agents: [A0, A1, A2, A3], steps: [1, 6], radius: 1, energy_loss: 1, max_events: 1}
   schedule: [{step: 3, agent: A1, energy_loss: 1}]
-check:                           # the cheap checks; case_studies/README.md has the rest
+check:                           # the quick checks; scenario_deep.yaml has the rest
   - {property: plan, expect: holds}
   - {property: theorem1, expect: holds}
   - {property: recoverability, until_sync: true, expect: violated}
