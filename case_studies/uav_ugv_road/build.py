@@ -318,7 +318,10 @@ def scenario_text(p: RoadMissionParams | None = None) -> str:
         f"energy_loss: {p.schedule_energy_loss}}}]"
     )
     if p.checks == "deep":
-        w("check:                           # the lemmas and theorems over the whole envelope (slow)")
+        w(
+            "check:                           "
+            "# the lemmas and theorems over the whole envelope (slow)"
+        )
         w("  - {property: sync, agent: A1, expect: violated}")
         w("  - {property: satisfaction, agent: A1, expect: violated}")
         w("  - {property: theorem2}")
