@@ -192,6 +192,18 @@ def plan_snapshots(
             )
             plan = rec.plan
             if plan is not None:
+                mine = plan.project(agent)
+                later = [mine.at(t).node for t in range(max(step, mine.start), mine.end + 1)]
+                if later != ahead:
+                    ax.plot(
+                        [xy(v)[0] + 0.12 for v in later],
+                        [xy(v)[1] + 0.12 for v in later],
+                        c="#9467bd",
+                        lw=1.4,
+                        ls=":",
+                        zorder=3,
+                        label="planner's new plan (not yet delivered)",
+                    )
                 sync_at = [
                     t
                     for t in range(max(step, plan.start), plan.end + 1)
