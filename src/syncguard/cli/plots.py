@@ -102,7 +102,7 @@ def plan_snapshots(
     mission: Mission,
     records: Sequence[StepRecord],
     agent: str,
-    moments: Sequence[tuple[int, str]],
+    moments: Sequence[tuple[int, str] | tuple[int, str, str]],
     path: str,
     *,
     region_styles: dict[str, str] | None = None,
@@ -117,7 +117,8 @@ def plan_snapshots(
     Parameters
     ----------
     moments
-        ``(step, caption)`` per panel.
+        ``(step, caption)`` per panel, or ``(step, caption, other_agent)`` to show another
+        agent in that panel.
     region_styles
         Region name → colour, for the regions to draw (default: every region).
     """
@@ -127,7 +128,6 @@ def plan_snapshots(
     import matplotlib.pyplot as plt
 
     coords = mission.graph.coords
-    i = mission.index(agent)
     cols = min(2, len(moments))
     rows_n = (len(moments) + cols - 1) // cols
     fig, axes = plt.subplots(
@@ -141,7 +141,10 @@ def plan_snapshots(
     def xy(node: str) -> tuple[float, float]:
         return coords[node]
 
-    for ax, (step, caption) in zip(axes.flat, moments, strict=False):
+    for ax, moment in zip(axes.flat, moments, strict=False):
+        step, caption = moment[0], moment[1]
+        who = moment[2] if len(moment) > 2 else agent
+        i = mission.index(who)
         for a, b in mission.graph.edges:
             (x0, y0), (x1, y1) = xy(a), xy(b)
             ax.plot([x0, x1], [y0, y1], c="#eeeeee", lw=0.6, zorder=0)
@@ -192,7 +195,7 @@ def plan_snapshots(
             )
             plan = rec.plan
             if plan is not None:
-                mine = plan.project(agent)
+                mine = plan.project(who)
                 later = [mine.at(t).node for t in range(max(step, mine.start), mine.end + 1)]
                 if later != ahead:
                     ax.plot(
@@ -207,7 +210,7 @@ def plan_snapshots(
                 sync_at = [
                     t
                     for t in range(max(step, plan.start), plan.end + 1)
-                    if eigen.covers(t) and mission.in_sync(agent, plan.at(t))
+                    if eigen.covers(t) and mission.in_sync(who, plan.at(t))
                 ]
                 ax.scatter(
                     [xy(eigen.at(t).node)[0] for t in sync_at],
@@ -219,7 +222,7 @@ def plan_snapshots(
                     label="sync states on the plan",
                 )
         for d in rec.disturbances:
-            if d.event.agent == agent:
+            if d.event.agent == who:
                 (x0, y0), (x1, y1) = xy(d.intended.node), xy(d.actual.node)
                 ax.annotate(
                     "",
@@ -228,7 +231,7 @@ def plan_snapshots(
                     arrowprops={"arrowstyle": "->", "color": "#d62728", "lw": 2},
                 )
         for r in rec.recoveries:
-            if r.agent == agent:
+            if r.agent == who:
                 ax.plot(
                     [xy(s.node)[0] for s in r.path],
                     [xy(s.node)[1] for s in r.path],
@@ -240,9 +243,9 @@ def plan_snapshots(
                 )
         here = rec.realized[i]
         ax.scatter([xy(here.node)[0]], [xy(here.node)[1]], s=120, c="black", marker="*", zorder=7)
-        synced = agent in rec.synced
+        synced = who in rec.synced
         ax.set_title(
-            f"({caption}) step {step}: {agent} {'in sync' if synced else 'out of sync'}",
+            f"({caption}) step {step}: {who} {'in sync' if synced else 'out of sync'}",
             fontsize=10,
         )
         ax.set_aspect("equal")
