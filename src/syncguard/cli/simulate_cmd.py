@@ -11,6 +11,7 @@ from syncguard.cli import output
 from syncguard.cli.common import load_or_exit, write_json
 from syncguard.cli.exit_codes import BAD_INPUT, OK
 from syncguard.executor import Run, fixed, random_level, run_data, run_with
+from syncguard.executor.serialize import outcome_data
 from syncguard.model import DisturbanceError
 from syncguard.planner import SyncPlanner
 
@@ -73,11 +74,7 @@ def run_summary(result: Run, planner: SyncPlanner) -> dict[str, object]:
     calls = [r for r in result.records if r.planner_called]
     return {
         "mission": result.mission_name,
-        "task_time": result.outcome.task_time,
-        "aborted": result.outcome.aborted,
-        "aborts": [
-            {"step": a.step, "agent": a.agent, "reason": a.reason} for a in result.outcome.aborts
-        ],
+        **outcome_data(result.outcome),
         "sync_events": [{"step": r.step, "agents": list(r.synced)} for r in result.records],
         "disturbances": [
             {

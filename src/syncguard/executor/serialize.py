@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from syncguard.executor.records import Run, StepRecord
+from syncguard.executor.records import Outcome, Run, StepRecord
 from syncguard.model import AgentPlan, AgentState, JointPlan, Mission
 
 
@@ -81,11 +81,14 @@ def run_data(mission: Mission, run: Run) -> dict[str, Any]:
         "agents": list(mission.agent_names),
         "horizon": mission.horizon,
         "steps": [step_data(mission, r) for r in run.records],
-        "outcome": {
-            "task_time": run.outcome.task_time,
-            "aborted": run.outcome.aborted,
-            "aborts": [
-                {"step": a.step, "agent": a.agent, "reason": a.reason} for a in run.outcome.aborts
-            ],
-        },
+        "outcome": outcome_data(run.outcome),
+    }
+
+
+def outcome_data(outcome: Outcome) -> dict[str, Any]:
+    """Task time, whether the run aborted, and every abort (step, agent, reason)."""
+    return {
+        "task_time": outcome.task_time,
+        "aborted": outcome.aborted,
+        "aborts": [{"step": a.step, "agent": a.agent, "reason": a.reason} for a in outcome.aborts],
     }

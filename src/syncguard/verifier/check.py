@@ -10,6 +10,7 @@ from typing import Any, Literal
 from syncguard import __version__
 from syncguard.encodings import z3_version
 from syncguard.executor import ExecState, Executor, StepRecord
+from syncguard.executor.serialize import outcome_data
 from syncguard.model import (
     DisturbanceError,
     DisturbanceEvent,
@@ -239,12 +240,6 @@ def _violated(
     common: dict[str, Any],
 ) -> Verdict:
     state = _finish(executor, state)
-    outcome = executor.outcome(state)
-    outcome_data = {
-        "task_time": outcome.task_time,
-        "aborted": outcome.aborted,
-        "aborts": [{"step": a.step, "agent": a.agent, "reason": a.reason} for a in outcome.aborts],
-    }
     verdict_data = {"status": "violated", "bound": common["bound"], "coverage": coverage}
     trace = build_trace(
         path=scenario.path,
@@ -255,7 +250,7 @@ def _violated(
         records=state.records,
         events=state.events,
         violation=violation,
-        outcome=outcome_data,
+        outcome=outcome_data(executor.outcome(state)),
     )
     confirmed = replay(trace, scenario.mission, scenario.sha256)
     if not confirmed.confirmed:
