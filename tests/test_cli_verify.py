@@ -200,7 +200,8 @@ def test_sarif_output_validates_and_points_at_the_check_entry(
 def test_case_study_fig2(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = cli(capsys, "verify", str(FIG2))
     assert code == 0
-    assert "1 check(s) in 1 file(s): 1 holds, 0 violated; 1 of 1 as expected" in out
+    # the case study's findings (case_studies/README.md): 11 checks, all as expected
+    assert "11 check(s) in 1 file(s): 5 holds, 4 violated, 2 vacuous; 11 of 11 as expected" in out
 
 
 # -- subprocesses: determinism, the hard budget, Ctrl-C, internal errors ------------------------
