@@ -1,4 +1,4 @@
-"""``syncguard trace show | replay``: read counterexample traces (``syncguard-trace/1``).
+"""``syncguard trace show | replay | render``: read counterexample traces (``syncguard-trace/1``).
 
 ``show`` prints a trace step by step (rows) and agent by agent (columns): the realized state,
 what the agent's own (eigen) plan, the planner's belief of it and the planner's plan said for
@@ -39,32 +39,33 @@ def _json_path(parts: Any) -> str:
     return out or "(top level)"
 
 
-def read_trace(path: str) -> dict[str, Any]:
-    """Read and validate a trace file, or print located problems and exit 2."""
-    err = output.stderr()
+def _fail(message: str) -> typer.Exit:
+    output.stderr().print(message, markup=False)
+    return typer.Exit(BAD_INPUT)
 
-    def fail(message: str) -> typer.Exit:
-        err.print(message, markup=False)
-        return typer.Exit(BAD_INPUT)
 
+def read_json(path: str) -> Any:
+    """Read a JSON file, or print a located problem and exit 2."""
     try:
         text = Path(path).read_text(encoding="utf-8-sig")
     except FileNotFoundError:
-        raise fail(f"{path}: no such file") from None
+        raise _fail(f"{path}: no such file") from None
     except IsADirectoryError:
-        raise fail(f"{path}: is a directory, not a file") from None
+        raise _fail(f"{path}: is a directory, not a file") from None
     except UnicodeDecodeError as exc:
-        raise fail(f"{path}: not UTF-8 text (invalid byte at offset {exc.start})") from None
+        raise _fail(f"{path}: not UTF-8 text (invalid byte at offset {exc.start})") from None
     except OSError as exc:
-        raise fail(f"{path}: cannot read: {exc.strerror or exc}") from None
+        raise _fail(f"{path}: cannot read: {exc.strerror or exc}") from None
     try:
-        data = json.loads(text)
+        return json.loads(text)
     except json.JSONDecodeError as exc:
-        raise fail(f"{path}:{exc.lineno}:{exc.colno}: invalid JSON: {exc.msg}") from None
-    if isinstance(data, dict) and data.get("format") not in (None, "syncguard-trace/1"):
-        found = data.get("format")
-        raise fail(f"{path}: format: {found!r} is not syncguard-trace/1")
-    validator = jsonschema.Draft202012Validator(trace_schema())
+        raise _fail(f"{path}:{exc.lineno}:{exc.colno}: invalid JSON: {exc.msg}") from None
+
+
+def check_schema(path: str, data: Any, schema: dict[str, Any]) -> None:
+    """Print every (up to 20) schema problem located by its JSON path, and exit 2; or return."""
+    err = output.stderr()
+    validator = jsonschema.Draft202012Validator(schema)
     errors = sorted(validator.iter_errors(data), key=lambda e: [str(p) for p in e.absolute_path])
     if errors:
         for e in errors[:MAX_SCHEMA_ERRORS]:
@@ -72,8 +73,22 @@ def read_trace(path: str) -> dict[str, Any]:
         if len(errors) > MAX_SCHEMA_ERRORS:
             err.print(f"{path}: ... and {len(errors) - MAX_SCHEMA_ERRORS} more", markup=False)
         raise typer.Exit(BAD_INPUT)
+
+
+def read_trace(path: str) -> dict[str, Any]:
+    """Read and validate a trace file, or print located problems and exit 2."""
+    data = read_json(path)
+    return validate_trace(path, data)
+
+
+def validate_trace(path: str, data: Any) -> dict[str, Any]:
+    """``data`` if it is a valid trace; else print located problems and exit 2."""
+    if isinstance(data, dict) and data.get("format") not in (None, "syncguard-trace/1"):
+        found = data.get("format")
+        raise _fail(f"{path}: format: {found!r} is not syncguard-trace/1")
+    check_schema(path, data, trace_schema())
     if not isinstance(data, dict):  # pragma: no cover - the schema says object
-        raise fail(f"{path}: not a trace")
+        raise _fail(f"{path}: not a trace")
     return data
 
 
@@ -400,13 +415,108 @@ def replay_command(
     raise typer.Exit(VIOLATED)
 
 
+# -- render -----------------------------------------------------------------------------------
+
+RENDER_SUFFIXES = (".html", ".svg", ".png", ".dot")
+
+
+def render_command(
+    trace_file: Annotated[
+        str,
+        typer.Argument(help="Trace file, or a run record of simulate --out.", show_default=False),
+    ],
+    out_file: Annotated[
+        str,
+        typer.Option(
+            "-o",
+            "--out",
+            help="Output file: .html (the interactive viewer), or .svg, .png, .dot (graphviz "
+            "renders of the plan versions).",
+            show_default=False,
+        ),
+    ],
+    scenario: Annotated[
+        str | None,
+        typer.Option(
+            "--scenario",
+            help="The scenario file, for the map (default: the path recorded in the trace).",
+            show_default=False,
+        ),
+    ] = None,
+) -> None:
+    """Render a trace: a self-contained HTML viewer, or graph renders of its plan versions.
+
+    The HTML page (no network access, works from file://) shows the map with every agent at
+    the current step, a step slider, the selected agent's realized path, eigen plan, the
+    planner's belief and plan, disturbances, recoveries, a timeline and the violation. Exit 0,
+    or 2 for bad input (an invalid trace, an unknown suffix, a missing output directory).
+    """
+    from syncguard.cli import viewer
+
+    suffix = Path(out_file).suffix.lower()
+    if suffix not in RENDER_SUFFIXES:
+        raise _bad(
+            f"-o {out_file}: unknown output type {suffix or '(none)'!r}; use one of "
+            f"{', '.join(RENDER_SUFFIXES)}"
+        )
+    parent = Path(out_file).parent
+    if not parent.is_dir():
+        raise _bad(f"-o {out_file}: directory {parent} does not exist")
+    data = read_json(trace_file)
+    run = isinstance(data, dict) and viewer.is_run_record(data)
+    if run:
+        check_schema(trace_file, data, viewer.run_record_schema(trace_schema()))
+    else:
+        data = validate_trace(trace_file, data)
+    if suffix != ".html":
+        if run:
+            raise _bad(f"{trace_file}: a run record has no plan versions to draw; use -o FILE.html")
+        from syncguard.cli import graphs  # type: ignore[attr-defined,unused-ignore]
+
+        written = graphs.render_plan_versions(data, out_file)
+        for written_path in written:
+            output.stdout().print(f"wrote {written_path}", markup=False)
+        raise typer.Exit(OK)
+    warnings: list[str] = []
+    mission = None
+    path: str | None = scenario
+    if path is None and not run:
+        path = scenario_path(data["scenario"]["path"], trace_file)
+        if not Path(path).is_file():
+            warnings.append(f"scenario {path} not found: the map shows only the trace's nodes")
+            path = None
+    if path is not None:
+        sc = load_or_exit(path)
+        mission = sc.mission
+        if not run and sc.sha256 != data["scenario"]["sha256"]:
+            warnings.append(f"scenario {path} changed since the trace was written (SHA-256)")
+        unknown = [a for a in data["agents"] if a not in mission.agent_names]
+        if unknown:
+            raise _bad(f"{path}: has no agent {unknown[0]!r} of {trace_file}; wrong --scenario?")
+    elif run:
+        warnings.append("a run record does not name its scenario: give --scenario FILE for the map")
+    view = viewer.view_data(
+        data, mission, source=Path(trace_file).name, scenario_path=path, warnings=warnings
+    )
+    try:
+        viewer.write_atomic(out_file, viewer.render_html(view))
+    except OSError as exc:
+        raise _bad(f"-o {out_file}: cannot write: {exc.strerror or exc}") from None
+    err = output.stderr()
+    for w in warnings:
+        err.print(f"warning: {w}", markup=False)
+    output.stdout().print(f"wrote {out_file}", markup=False)
+    raise typer.Exit(OK)
+
+
 def register(app: typer.Typer) -> None:
     """Add the ``trace`` sub-app to ``app``."""
     sub = typer.Typer(
-        help="Show and replay counterexample traces (syncguard-trace/1).",
+        help="Show, replay and render counterexample traces (syncguard-trace/1).",
         no_args_is_help=True,
         context_settings={"help_option_names": ["-h", "--help"]},
     )
     sub.command("show")(show)
     sub.command("replay")(replay_command)
+    sub.command("render")(render_command)
     app.add_typer(sub, name="trace")

@@ -1,0 +1,271 @@
+"""The self-contained HTML trace viewer of ``syncguard trace render TRACE -o view.html``.
+
+One HTML file with inline CSS, JS and SVG (no network access; it works from ``file://``) that
+embeds the trace (or a ``simulate --out`` run record) together with the scenario's map: the
+graph's nodes at their coordinates, its edges and regions, the sync locations and the task
+sites. The page draws the map with every agent's position at the current step, a step slider
+(play/pause, left/right arrows), the selected agent's realized path, eigen plan, the
+planner's belief of it and the planner's plan, disturbances, recoveries with n*, a swim-lane
+timeline, the violation with a button to its step, and a state table for the current step.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import tempfile
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from syncguard.model import Mission
+from syncguard.model.sync import AtRegion, WithAgent
+from syncguard.verifier.trace import spec_from_data
+
+ASSETS = "cli/viewer_assets"
+_COORD_NAME = re.compile(r"^\s*(-?\d+(?:\.\d+)?)\s*,\s*(-?\d+(?:\.\d+)?)\s*$")
+
+
+def _asset(name: str) -> str:
+    return resources.files("syncguard").joinpath(f"{ASSETS}/{name}").read_text("utf-8")
+
+
+def is_run_record(data: dict[str, Any]) -> bool:
+    """A ``simulate --out`` run record (mission, agents, steps, outcome; no property)."""
+    return "format" not in data and "mission" in data and "property" not in data
+
+
+def run_record_schema(trace_schema: dict[str, Any]) -> dict[str, Any]:
+    """The JSON Schema of a run record, built from the trace schema's step definition."""
+    return {
+        "$schema": trace_schema.get("$schema", "https://json-schema.org/draft/2020-12/schema"),
+        "type": "object",
+        "required": ["mission", "agents", "horizon", "steps", "outcome"],
+        "properties": {
+            "mission": {"type": "string"},
+            "agents": {"type": "array", "items": {"type": "string"}, "minItems": 1},
+            "horizon": {"type": "integer", "minimum": 0},
+            "steps": {"type": "array", "items": {"$ref": "#/$defs/step"}, "minItems": 1},
+            "outcome": {"type": "object"},
+        },
+        "$defs": trace_schema["$defs"],
+    }
+
+
+def _visited_nodes(steps: list[dict[str, Any]]) -> list[str]:
+    seen: dict[str, None] = {}
+
+    def add(state: dict[str, Any] | None) -> None:
+        if state is not None:
+            seen.setdefault(str(state["node"]), None)
+
+    for rec in steps:
+        for s in rec["realized"].values():
+            add(s)
+        for d in rec["disturbances"]:
+            add(d["intended"])
+            add(d["actual"])
+        for r in rec["recoveries"]:
+            for s in r["path"]:
+                add(s)
+        for plans in (rec["eigen"], rec["beliefs"]):
+            for p in plans.values():
+                for s in (p or {}).get("states", []):
+                    add(s)
+        for states in ((rec.get("plan") or {}).get("agents") or {}).values():
+            for s in states:
+                add(s)
+    return list(seen)
+
+
+def _schematic(nodes: list[str], edges: list[tuple[str, str]]) -> dict[str, list[float]]:
+    """Positions for nodes without coordinates: ``x,y`` names, else a circle."""
+    parsed = {n: _COORD_NAME.match(n) for n in nodes}
+    if nodes and all(parsed.values()):
+        return {n: [float(m.group(1)), float(m.group(2))] for n, m in parsed.items() if m}
+    radius = max(2.0, len(nodes) / (2 * math.pi))
+    return {
+        n: [
+            round(radius * math.cos(2 * math.pi * i / len(nodes)), 4),
+            round(radius * math.sin(2 * math.pi * i / len(nodes)), 4),
+        ]
+        for i, n in enumerate(nodes)
+    }
+
+
+def map_data(mission: Mission | None, steps: list[dict[str, Any]]) -> dict[str, Any]:
+    """Nodes with positions, edges, regions, sync locations and task sites for the page."""
+    if mission is None:
+        nodes = _visited_nodes(steps)
+        return {
+            "layout": "schematic",
+            "note": "no scenario: only the nodes the trace mentions, without edges",
+            "nodes": _schematic(nodes, []),
+            "edges": [],
+            "regions": {},
+            "sync": {},
+            "sites": [],
+            "kinds": {},
+        }
+    graph = mission.graph
+    edges = [(str(a), str(b)) for a, b in graph.edges]
+    coords = dict(graph.coords)
+    if coords and all(n in coords for n in graph.nodes):
+        pos = {n: [float(coords[n][0]), float(coords[n][1])] for n in graph.nodes}
+        layout = "coords"
+    else:
+        pos = _schematic(list(graph.nodes), edges)
+        layout = "schematic"
+    sync: dict[str, dict[str, Any]] = {}
+    for agent, rules in mission.sync.items():
+        nodes_at: set[str] = set()
+        regions: list[str] = []
+        with_agents: list[str] = []
+        for rule in rules:
+            if isinstance(rule, AtRegion):
+                nodes_at |= set(rule.nodes)
+                regions.append(rule.region)
+            elif isinstance(rule, WithAgent):
+                with_agents.append(rule.agent)
+        sync[agent] = {"nodes": sorted(nodes_at), "regions": regions, "with": with_agents}
+    sites = [
+        {
+            "id": s.id,
+            "nodes": sorted(s.nodes),
+            "kinds": sorted(s.kinds) if s.kinds is not None else None,
+        }
+        for s in mission.all_sites
+    ]
+    return {
+        "layout": layout,
+        "note": None if layout == "coords" else "the scenario has no coordinates: layout drawn",
+        "nodes": pos,
+        "edges": edges,
+        "regions": {name: sorted(nodes) for name, nodes in graph.regions.items()},
+        "sync": sync,
+        "sites": sites,
+        "kinds": {a.name: a.kind for a in mission.agents},
+    }
+
+
+def _violation_text(violation: dict[str, Any]) -> str:
+    where = f"step {violation['step']}"
+    if violation.get("agent"):
+        where += f", agent {violation['agent']}"
+    return f"Violation at {where}: {violation['what']}"
+
+
+def view_data(
+    data: dict[str, Any],
+    mission: Mission | None,
+    *,
+    source: str,
+    scenario_path: str | None,
+    warnings: list[str] | None = None,
+) -> dict[str, Any]:
+    """Everything the page shows, as JSON-ready data."""
+    run = is_run_record(data)
+    steps: list[dict[str, Any]] = data["steps"]
+    agents: list[str] = list(data["agents"])
+    out: dict[str, Any] = {
+        "viewer": "syncguard-viewer/1",
+        "kind": "run" if run else "trace",
+        "source": source,
+        "scenario": {
+            "path": scenario_path,
+            "name": data["mission"] if run else data["scenario"]["name"],
+        },
+        "agents": agents,
+        "horizon": data["horizon"],
+        "steps": steps,
+        "outcome": data["outcome"],
+        "map": map_data(mission, steps),
+        "warnings": list(warnings or []),
+    }
+    if run:
+        out.update(
+            violation=None,
+            headline="No violation: a run record (from simulate --out), not a counterexample",
+            property=None,
+            verdict=None,
+            disturbances=[],
+            planner=None,
+            seed=None,
+        )
+    else:
+        out.update(
+            violation=data["violation"],
+            headline=_violation_text(data["violation"]),
+            property=spec_from_data(data["property"]).label(),
+            verdict=data["verdict"]["status"],
+            disturbances=data["disturbances"],
+            planner=data["planner"],
+            seed=data["seed"],
+        )
+    return out
+
+
+def script_json(data: Any) -> str:
+    """JSON that is safe inside ``<script>``: no ``</script>``, ``<!--`` or line separators."""
+    text = json.dumps(data, separators=(",", ":"), ensure_ascii=False)
+    return (
+        text.replace("<", "\\u003c")
+        .replace(">", "\\u003e")
+        .replace("&", "\\u0026")
+        .replace("\u2028", "\\u2028")
+        .replace("\u2029", "\\u2029")
+    )
+
+
+def _html_escape(text: str) -> str:
+    return (
+        text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace('"', "&quot;")
+    )
+
+
+def render_html(view: dict[str, Any]) -> str:
+    """The page: the template with the CSS, the JS and the data inlined."""
+    title = f"syncguard trace: {view['scenario']['name']} — {view['headline']}"
+    page = _asset("viewer.html")
+    parts = {
+        "__TITLE__": _html_escape(title),
+        "/*__CSS__*/": _asset("viewer.css"),
+        "/*__JS__*/": _asset("viewer.js").replace("</", "<\\/"),
+        "__DATA__": script_json(view),
+    }
+    for key, value in parts.items():
+        page = page.replace(key, value, 1)
+    return page
+
+
+def write_atomic(path: str, text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file and a rename (never half-written).
+
+    The caller checks that the directory exists.
+    """
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        umask = os.umask(0o022)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+__all__ = [
+    "is_run_record",
+    "map_data",
+    "render_html",
+    "run_record_schema",
+    "script_json",
+    "view_data",
+    "write_atomic",
+]
