@@ -18,6 +18,7 @@ from syncguard import __version__
 from syncguard.cli import (
     output,
     plan_cmd,
+    render_cmd,
     schema_cmd,
     simulate_cmd,
     sweep_cmd,
@@ -33,6 +34,7 @@ COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     simulate_cmd.register,
     verify_cmd.register,
     trace_cmd.register,
+    render_cmd.register,
     sweep_cmd.register,
     schema_cmd.register,
 )
