@@ -366,3 +366,24 @@ def test_missing_dot_command_exits_2(tmp_path: Path) -> None:
     dot = tmp_path / "map.dot"
     assert dot.read_text("utf-8").startswith("graph scenario {")
     assert str(dot) in err.replace(" ", "") or "map.dot" in err
+
+
+def test_missing_dot_trace_render_exits_2(tmp_path: Path) -> None:
+    """``trace render TRACE -o plans.svg`` with no graphviz on PATH: exit 2 (not an internal
+    error), how to install it, and the .dot source written instead."""
+    empty = tmp_path / "empty-bin"
+    empty.mkdir()
+    trace = sorted((ROOT / "case_studies" / "fig2_demo" / "traces").glob("*.trace.json"))[0]
+    out = tmp_path / "plans.svg"
+    proc = subprocess.run(
+        [sys.executable, "-m", "syncguard", "trace", "render", str(trace), "-o", str(out)],
+        env={**os.environ, "PATH": str(empty)},
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert "apt-get install graphviz" in " ".join(proc.stderr.split())
+    assert not out.exists()
+    assert (tmp_path / "plans.dot").read_text("utf-8").startswith("digraph")

@@ -469,13 +469,9 @@ def render_command(
     else:
         data = validate_trace(trace_file, data)
     if suffix != ".html":
-        if run:
-            raise _bad(f"{trace_file}: a run record has no plan versions to draw; use -o FILE.html")
-        from syncguard.cli import graphs  # type: ignore[attr-defined,unused-ignore]
+        from syncguard.cli import graphs  # graphviz is imported only for graph outputs
 
-        written = graphs.render_plan_versions(data, out_file)
-        for written_path in written:
-            output.stdout().print(f"wrote {written_path}", markup=False)
+        graphs.render_or_exit(graphs.render_plan_versions, data, out_file)
         raise typer.Exit(OK)
     warnings: list[str] = []
     mission = None
