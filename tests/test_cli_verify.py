@@ -314,16 +314,39 @@ def test_ctrl_c_exits_130_within_2_s(tmp_path: Path, to_group: bool) -> None:
     assert elapsed < 2.0
     assert b"interrupted" in err
     assert b"holds" not in out and b"unknown" not in out  # never reported as a verdict
-    # the worker is gone too: nothing is left in the process group
+    # the worker is gone too: nothing of the process group is left running (a dead child
+    # that PID 1 has not reaped yet is a zombie, not a survivor)
     deadline = time.monotonic() + 2
     while time.monotonic() < deadline:
-        try:
-            os.killpg(proc.pid, 0)
-        except ProcessLookupError:
+        if not _running_in_group(proc.pid):
             break
         time.sleep(0.05)
     else:
         pytest.fail("a process of the verify run survived Ctrl-C")
+
+
+def _running_in_group(pgid: int) -> list[int]:
+    """Processes of group ``pgid`` that are not zombies (Linux /proc; others: killpg)."""
+    proc_dir = Path("/proc")
+    if not proc_dir.is_dir():
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return []
+        return [pgid]
+    alive = []
+    for entry in proc_dir.iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+        except OSError:
+            continue
+        fields = stat[stat.rindex(")") + 2 :].split()  # after "pid (comm) "
+        state, group = fields[0], int(fields[2])
+        if group == pgid and state != "Z":
+            alive.append(int(entry.name))
+    return alive
 
 
 def test_an_exception_in_the_check_is_an_internal_error_exit_4(tmp_path: Path) -> None:
