@@ -17,17 +17,6 @@ from syncguard.model.constraints import PlanningProblem, first_visits
 from syncguard.planner import Infeasible, Solution, solve
 
 
-def initial_problem(mission: Mission) -> PlanningProblem:
-    """The planner's call at step 0: everyone in sync, no Φ or Ψ, the sites of step 0."""
-    return PlanningProblem(
-        mission,
-        0,
-        mission.initial_state(),
-        mission.sites_at(0),
-        objective=mission.planner.objective,
-    )
-
-
 def plan_summary(mission: Mission, plan: JointPlan, problem: PlanningProblem) -> dict[str, Any]:
     """Sync steps per agent and which agent visits which site when."""
     sync = {
@@ -79,7 +68,7 @@ def plan(
     """
     sc = load_or_exit(scenario)
     mission = sc.mission
-    problem = initial_problem(mission)
+    problem = PlanningProblem.initial(mission)
     ms = None if timeout is None else int(timeout * 1000)
     result = solve(problem, seed=mission.planner.seed, timeout_ms=ms)
     out = output.stdout()

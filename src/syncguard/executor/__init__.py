@@ -1,6 +1,6 @@
 """The reference executor (DESIGN §3): the plan–execute loop, with no solver of its own."""
 
-from syncguard.executor.loop import ExecState, Executor, Visit, run, task_time_of
+from syncguard.executor.loop import ExecState, Executor, Visit, task_time_of
 from syncguard.executor.protocol import Planner, PlanRequest, PlanResponse
 from syncguard.executor.records import (
     Abort,
@@ -11,7 +11,7 @@ from syncguard.executor.records import (
     Upload,
 )
 from syncguard.executor.serialize import run_data, step_data
-from syncguard.executor.sources import Source, fixed, random_level, run_with
+from syncguard.executor.sources import Source, fixed, random_level, run, run_with
 
 __all__ = [
     "Abort",

@@ -521,38 +521,4 @@ def task_time_of(mission: Mission, visits: Iterable[Visit]) -> int | None:
     return max((first[s.id] for s in required), default=0)
 
 
-def run(
-    mission: Mission,
-    planner: Planner,
-    disturbances: Iterable[DisturbanceEvent] | None = None,
-) -> Run:
-    """Run ``mission`` from step 0 to the horizon.
-
-    Parameters
-    ----------
-    disturbances
-        Events to apply; ``None`` takes the scenario's ``schedule``.
-
-    Returns
-    -------
-    Run
-        Every step's record and the outcome.
-
-    Raises
-    ------
-    DisturbanceError, TransitionError, PlanError
-        As :meth:`Executor.step`.
-    """
-    events = tuple(mission.schedule if disturbances is None else disturbances)
-    for ev in events:
-        if not 1 <= ev.step <= mission.horizon:
-            raise DisturbanceError(f"disturbance at step {ev.step} is outside 1..{mission.horizon}")
-    executor = Executor(mission, planner)
-    state = executor.init()
-    while not state.finished:
-        k = state.step + 1
-        state = executor.step(state, [e for e in events if e.step == k])
-    return executor.to_run(state)
-
-
-__all__ = ["ExecState", "Executor", "Visit", "run", "task_time_of"]
+__all__ = ["ExecState", "Executor", "Visit", "task_time_of"]

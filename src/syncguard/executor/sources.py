@@ -59,6 +59,35 @@ def random_level(level: float, seed: int) -> Source:
     return source
 
 
+def run(
+    mission: Mission,
+    planner: Planner,
+    disturbances: Iterable[DisturbanceEvent] | None = None,
+) -> Run:
+    """Run ``mission`` from step 0 to the horizon.
+
+    Parameters
+    ----------
+    disturbances
+        Events to apply; ``None`` takes the scenario's ``schedule``.
+
+    Returns
+    -------
+    Run
+        Every step's record and the outcome.
+
+    Raises
+    ------
+    DisturbanceError, TransitionError, PlanError
+        As :meth:`Executor.step`.
+    """
+    events = tuple(mission.schedule if disturbances is None else disturbances)
+    for ev in events:
+        if not 1 <= ev.step <= mission.horizon:
+            raise DisturbanceError(f"disturbance at step {ev.step} is outside 1..{mission.horizon}")
+    return run_with(mission, planner, fixed(events))
+
+
 def run_with(mission: Mission, planner: Planner, source: Source) -> Run:
     """Run ``mission`` to the horizon with events from ``source``."""
     executor = Executor(mission, planner)

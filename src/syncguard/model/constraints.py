@@ -59,6 +59,17 @@ class PlanningProblem:
     """A candidate answer (the previous plan's tail): an upper bound for the optimization
     when it still answers the problem. Part of the problem, so 𝒪 stays a function of it."""
 
+    @classmethod
+    def initial(cls, mission: Mission) -> PlanningProblem:
+        """The call at step 0: everyone in sync, no Φ or Ψ, the sites of step 0."""
+        return cls(
+            mission,
+            0,
+            mission.initial_state(),
+            mission.sites_at(0),
+            objective=mission.planner.objective,
+        )
+
     def __post_init__(self) -> None:
         h = self.mission.horizon
         if not 0 <= self.step <= h:

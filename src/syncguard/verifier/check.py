@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 from syncguard import __version__
@@ -166,8 +166,6 @@ def check(
 
 
 def _timed(verdict: Verdict, seconds: float) -> Verdict:
-    from dataclasses import replace
-
     return replace(verdict, seconds=seconds)
 
 
@@ -193,13 +191,7 @@ def _check_plan(
     planner: CachingPlanner,
     common: dict[str, Any],
 ) -> Verdict:
-    problem = PlanningProblem(
-        mission,
-        0,
-        mission.initial_state(),
-        mission.sites_at(0),
-        objective=mission.planner.objective,
-    )
+    problem = PlanningProblem.initial(mission)
     result = solve(problem, seed=mission.planner.seed, timeout_ms=planner.inner.timeout_ms)
     cov = {"method": "symbolic", "complete": True, "solver_calls": result.stats.solver_calls}
     if isinstance(result, Solution):
@@ -408,8 +400,6 @@ def _check_recoverability(
         verdict = _violated(
             scenario, mission, spec, executor, first_bad[0], first_bad[1], cov, common
         )
-        from dataclasses import replace
-
         return replace(verdict, profile=rows)
     if checked == 0:
         return Verdict(
