@@ -3,7 +3,7 @@
     .venv/bin/python -m benchmarks.bench_verify                      # fig2 demo + examples
     .venv/bin/python -m benchmarks.bench_verify case_studies/uav_ugv_road/scenario.yaml
 
-For every scenario, every property of DESIGN §5 is checked (with the scenario's own `check:`
+For every scenario, every property of docs/design.md §5 is checked (with the scenario's own `check:`
 parameters where it has them, defaults otherwise) and one Markdown row is printed per check.
 """
 

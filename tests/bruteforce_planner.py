@@ -1,4 +1,4 @@
-"""An exhaustive planner written from DESIGN §2 and §4 alone, to check the z3 planner against.
+"""An exhaustive planner written from docs/design.md §2 and §4 alone, to check the z3 planner against.
 
 Nothing here reuses ``syncguard.model.transitions``, ``syncguard.model.plans`` or the encodings:
 successors, energies, sync predicates and site visits are computed by hand from the raw
@@ -46,7 +46,7 @@ class _AgentSpec:
 
 
 class Model:
-    """DESIGN §2's coupled transition system, rebuilt from the mission's raw data."""
+    """docs/design.md §2's coupled transition system, rebuilt from the mission's raw data."""
 
     def __init__(self, mission: Mission) -> None:
         self.mission = mission

@@ -1,4 +1,4 @@
-"""An explicit-state checker of the six properties of DESIGN §5, written apart from the verifier.
+"""An explicit-state checker of the six properties of docs/design.md §5, written apart from the verifier.
 
 Nothing here imports ``syncguard.verifier``. The system under check is the reference executor
 (``syncguard.executor.Executor``) driven by the project's planner (``syncguard.planner.
@@ -16,7 +16,7 @@ The one concession to speed is :class:`MemoPlanner`: the planner is a determinis
 the request (``SyncPlanner``'s contract), so its answers are remembered under the *whole* request
 (every field, not the verifier's planning-problem key). That changes no answer.
 
-Readings (DESIGN §3–§5, docs/semantics.md):
+Readings (docs/design.md §3–§5, docs/semantics.md):
 
 - ``τ^f_plan`` is the plan the planner holds after step ``f`` (``records[f].plan``); ``k*_i`` is
   the first step ``> f`` at which it puts the joint state in ``X^i_sync``; ``Ξ_f`` is the

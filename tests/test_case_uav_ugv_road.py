@@ -1,6 +1,6 @@
 """The UAV–UGV road mission (case_studies/uav_ugv_road): builder, quanta, and the claim that
 the conservative quantization is sound, checked by replaying abstract trajectories in
-continuous energy (DESIGN §2: "The builder's tests check that claim").
+continuous energy (docs/design.md §2: "The builder's tests check that claim").
 
 The full mission is planned and run once (``test_full_mission_...``, about a minute);
 everything else uses a small parameterization of the same builder or no planner at all.

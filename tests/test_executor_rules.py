@@ -1,4 +1,4 @@
-"""Every rule of DESIGN §3 (as read in docs/semantics.md), one test each, run through the
+"""Every rule of docs/design.md §3 (as read in docs/semantics.md), one test each, run through the
 reference executor with scripted planners. The expected values are worked out by hand in
 each test's comment; plans are written out state by state."""
 

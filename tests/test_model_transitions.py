@@ -1,6 +1,6 @@
-"""The transition relation, the graph, and disturbance envelopes (DESIGN §2).
+"""The transition relation, the graph, and disturbance envelopes (docs/design.md §2).
 
-Every expected value below is worked out by hand from DESIGN §2 and docs/semantics.md.
+Every expected value below is worked out by hand from docs/design.md §2 and docs/semantics.md.
 """
 
 from __future__ import annotations

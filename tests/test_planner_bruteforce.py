@@ -1,4 +1,4 @@
-"""The planner 𝒪 against an exhaustive search written from DESIGN §2/§4 alone
+"""The planner 𝒪 against an exhaustive search written from docs/design.md §2/§4 alone
 (``tests/bruteforce_planner.py``), plus example-based checks of Algorithms 1 and 3
 (Φ, Ψ construction) and of the explanation of infeasible problems."""
 
@@ -79,7 +79,7 @@ KINDS = ("uav", "ugv")
 
 
 def random_problem(seed: int, objective: str = "makespan") -> PlanningProblem:
-    """A random tiny planning problem (DESIGN §2 missions built in code, Φ and Ψ included).
+    """A random tiny planning problem (docs/design.md §2 missions built in code, Φ and Ψ included).
 
     Drawn with :mod:`random` from one seed rather than with Hypothesis' own draws: those are
     biased towards the smallest values (horizon 1, one agent, no sites), and the seed

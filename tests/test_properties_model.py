@@ -1,7 +1,7 @@
-"""Property tests of the model and the executor against brute force written from DESIGN §2–§3.
+"""Property tests of the model and the executor against brute force written from docs/design.md §2–§3.
 
 The brute force here does not use ``syncguard.model.transitions``: adjacency comes from the
-graph's edge list and energy from the rules of DESIGN §2, by hand.
+graph's edge list and energy from the rules of docs/design.md §2, by hand.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ def adjacency(g: Graph) -> dict[str, set[str]]:
 
 
 def hand_moves(agent: Agent, adj: dict[str, set[str]], v: str) -> list[str]:
-    """DESIGN §2: v' is v or a neighbour of v inside the agent's nodes."""
+    """docs/design.md §2: v' is v or a neighbour of v inside the agent's nodes."""
     return [u for u in {v} | adj[v] if u in agent.nodes]
 
 

@@ -1,4 +1,4 @@
-"""Good scenario files load into the right model Mission (DESIGN §2, §6)."""
+"""Good scenario files load into the right model Mission (docs/design.md §2, §6)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Hand-made scenarios for every property of DESIGN §5, with verdicts worked out by hand.
+"""Hand-made scenarios for every property of docs/design.md §5, with verdicts worked out by hand.
 
 The scenarios and the reasoning behind each ``expect`` live in tests/data/verifier/*.yaml (the
 comment at the top of each file); here every ``check:`` entry goes through the Python API and

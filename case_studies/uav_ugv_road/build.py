@@ -3,7 +3,7 @@
 The paper (EXPERIMENTAL RESULTS, Implementation Setting) fixes the team, the batteries and the
 power curves; it gives no map, speeds or step length. :class:`RoadMissionParams` holds those
 choices (README.md explains each); :func:`derive` turns them into integer energy quanta with
-conservative rounding (energy spent rounded up, energy gained rounded down, DESIGN §2), and
+conservative rounding (energy spent rounded up, energy gained rounded down, docs/design.md §2), and
 :func:`scenario_text` writes the scenario. The output is deterministic: the checked-in
 ``scenario.yaml`` is exactly ``scenario_text(RoadMissionParams())``.
 
@@ -96,7 +96,7 @@ class RoadMissionParams:
 
 @dataclass(frozen=True)
 class Quanta:
-    """The integer energy model of one vehicle type (DESIGN §2 ``energy:``)."""
+    """The integer energy model of one vehicle type (docs/design.md §2 ``energy:``)."""
 
     quantum_j: float
     capacity: int

@@ -1,4 +1,4 @@
-"""Exit codes of the ``syncguard`` command (DESIGN §8)."""
+"""Exit codes of the ``syncguard`` command (docs/design.md §8)."""
 
 OK = 0
 """Every checked property holds (or: every file is valid)."""

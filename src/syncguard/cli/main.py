@@ -1,4 +1,4 @@
-"""The ``syncguard`` command: builds the typer app and runs it with DESIGN §8's exit codes.
+"""The ``syncguard`` command: builds the typer app and runs it with docs/design.md §8's exit codes.
 
 Each command lives in its own module of :mod:`syncguard.cli` with a ``register(app)``
 function; add new ones to :data:`COMMANDS`.
@@ -90,7 +90,7 @@ def run(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit code of DESIGN §8.
+        The exit code of docs/design.md §8.
     """
     command = typer.main.get_command(build_app())
     args = list(sys.argv[1:] if argv is None else argv)

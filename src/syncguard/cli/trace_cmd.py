@@ -386,7 +386,7 @@ def replay_command(
 ) -> None:
     """Replay a trace through the reference executor and check it step by step.
 
-    Checks every step against the executor (DESIGN §3), every recorded plan against its
+    Checks every step against the executor (docs/design.md §3), every recorded plan against its
     planning problem, the scenario's SHA-256, and the claimed violation. Prints "confirmed"
     and exits 0 only if all agree; otherwise prints every problem and exits 1 (2: bad input).
     """

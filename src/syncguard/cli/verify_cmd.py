@@ -306,7 +306,7 @@ def _write_trace(directory: Path, path: str, trace: dict[str, object]) -> None:
 
 
 def exit_code(files: list[FileResult]) -> int:
-    """DESIGN §8 for ``verify``: 4 if a check raised; else 2 if a file was bad input; else 1 if
+    """docs/design.md §8 for ``verify``: 4 if a check raised; else 2 if a file was bad input; else 1 if
     a check failed (a verdict differs from its ``expect``, or is ``violated`` without one);
     else 3 if a verdict without ``expect`` is ``unknown``; else 0."""
     checks = [c for f in files for c in f.checks]

@@ -1,14 +1,14 @@
 """The bounded unrolling of a planning problem as a Boolean/pseudo-Boolean formula.
 
 This module produces *data* — SMT-LIB text plus the maps needed to read a model back — and
-never calls a solver (as python-sat's encodings). The choices are measured (DESIGN §9,
+never calls a solver (as python-sat's encodings). The choices are measured (docs/design.md §9,
 benchmarks/RESULTS.md):
 
 - positions are one-hot Booleans ``p{i}_{t}_{v}`` with a pseudo-Boolean exactly-one per agent
   and step, declared only for nodes the agent can reach by step ``t`` (domain pruning: a frozen
   prefix pins the domain to one node);
 - energy is order-encoded: ``e{i}_{t}_{j}`` means "energy at step t is at least j", so the
-  transition rules of DESIGN §2 (move cost, wait cost, recharge capped at C, no transition below
+  transition rules of docs/design.md §2 (move cost, wait cost, recharge capped at C, no transition below
   0) become short clauses and the whole formula stays propositional;
 - the text is built as plain strings and parsed once by the back end: building terms through
   the Python API costs more than solving them.
@@ -215,7 +215,7 @@ class Unrolling:
 
     # -- energy ---------------------------------------------------------------------------
     def _energy(self, i: int, agent: Agent) -> None:
-        """Order-encoded energy with the exact transition rules of DESIGN §2."""
+        """Order-encoded energy with the exact transition rules of docs/design.md §2."""
         energy = agent.energy
         assert energy is not None
         out = self._lines

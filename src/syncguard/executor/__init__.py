@@ -1,4 +1,4 @@
-"""The reference executor (DESIGN §3): the plan–execute loop, with no solver of its own."""
+"""The reference executor (docs/design.md §3): the plan–execute loop, with no solver of its own."""
 
 from syncguard.executor.loop import ExecState, Executor, Visit, task_time_of
 from syncguard.executor.protocol import Planner, PlanRequest, PlanResponse

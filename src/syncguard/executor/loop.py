@@ -1,4 +1,4 @@
-"""The reference executor: the plan–execute loop of DESIGN §3, steps 1–6 in that order.
+"""The reference executor: the plan–execute loop of docs/design.md §3, steps 1–6 in that order.
 
 The executor is a pure function on immutable run states, in the style of omega's steps:
 ``init()`` gives the state after step 0, ``step(state, events)`` the state after the next
@@ -308,7 +308,7 @@ class Executor:
         self._execute(state, events)
 
     def _execute(self, state: ExecState, events: Iterable[DisturbanceEvent]) -> _Executed:
-        """Sub-step 1 of DESIGN §3: execute the eigen plans in the realized joint state and
+        """Sub-step 1 of docs/design.md §3: execute the eigen plans in the realized joint state and
         apply the disturbance events."""
         m = self.mission
         if state.finished:

@@ -36,7 +36,7 @@ class Abort:
 
 @dataclass(frozen=True)
 class StepRecord:
-    """Everything that happened at one step ``k`` (after steps 1–6 of DESIGN §3).
+    """Everything that happened at one step ``k`` (after steps 1–6 of docs/design.md §3).
 
     ``plan`` is ``τ^k_plan`` (the plan the planner holds after the step), ``eigen`` and
     ``beliefs`` are ``τ^k_{i,eigen}`` and ``τ^k_{i,plan}`` in agent order (``None`` for an agent

@@ -1,4 +1,4 @@
-"""The finite abstraction of DESIGN §2 (no solver here): graph, agents, states, transitions,
+"""The finite abstraction of docs/design.md §2 (no solver here): graph, agents, states, transitions,
 plans, tasks, sync predicates, disturbances, reachability and recovery (Algorithm 2)."""
 
 from syncguard.model.agents import Agent, Energy, Recharge

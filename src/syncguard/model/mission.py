@@ -41,7 +41,7 @@ class PlannerConfig:
 
 @dataclass(frozen=True, eq=False)
 class Mission:
-    """Everything the model needs about one scenario (DESIGN §2).
+    """Everything the model needs about one scenario (docs/design.md §2).
 
     Steps run ``0..horizon``; agents are kept in scenario order, which is also the order of
     every joint state.

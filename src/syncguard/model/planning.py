@@ -1,4 +1,4 @@
-"""What the planner is asked and what it answers (plan knowledge of DESIGN §3 step 5).
+"""What the planner is asked and what it answers (plan knowledge of docs/design.md §3 step 5).
 
 These live in the model so that the planner and the executor, which must not import each
 other, speak the same plain data.

@@ -76,7 +76,7 @@ def reach_n(
     """``Reach_n(target)``: states of ``S_i`` from which ``n`` transitions lead to ``target``.
 
     With ``dominating=True``, to a state at ``target``'s node with at least its energy (the
-    rejoin condition of DESIGN §3).
+    rejoin condition of docs/design.md §3).
 
     Raises
     ------

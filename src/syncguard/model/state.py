@@ -16,7 +16,7 @@ class AgentState:
     energy: int | None = None
 
     def dominates(self, planned: AgentState) -> bool:
-        """Same node and at least the planned energy (DESIGN §3: rejoining a plan)."""
+        """Same node and at least the planned energy (docs/design.md §3: rejoining a plan)."""
         if self.node != planned.node:
             return False
         if self.energy is None or planned.energy is None:

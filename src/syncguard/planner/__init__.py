@@ -1,4 +1,4 @@
-"""The constraint solver 𝒪 and Algorithms 1 and 3 (DESIGN §4)."""
+"""The constraint solver 𝒪 and Algorithms 1 and 3 (docs/design.md §4)."""
 
 from syncguard.planner.algorithms import planning_problem
 from syncguard.planner.oracle import Infeasible, Result, Solution, SolveStats, Unknown, solve

@@ -1,4 +1,4 @@
-"""The scenario file format (``format: syncguard/1``, DESIGN §6).
+"""The scenario file format (``format: syncguard/1``, docs/design.md §6).
 
 Load and validate scenario files with located errors, and get the format's JSON Schema.
 """

@@ -16,7 +16,7 @@ ExpectName = Literal["holds", "violated", "vacuous", "unknown"]
 
 @dataclass(frozen=True)
 class CheckSpec:
-    """One entry of a scenario's ``check:`` list (DESIGN §5, §6).
+    """One entry of a scenario's ``check:`` list (docs/design.md §5, §6).
 
     Parameters
     ----------

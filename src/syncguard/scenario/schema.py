@@ -1,4 +1,4 @@
-"""Structure of the ``format: syncguard/1`` scenario file (DESIGN §6) as pydantic v2 models.
+"""Structure of the ``format: syncguard/1`` scenario file (docs/design.md §6) as pydantic v2 models.
 
 These models check shape and types only (unknown keys, strict integers, ranges that need no
 context). Everything that needs context — names that must exist, steps within the horizon,
@@ -167,7 +167,7 @@ Expect = Literal["holds", "violated", "vacuous", "unknown"]
 class CheckEntrySpec(_Strict):
     """A property to verify and, optionally, the verdict CI expects."""
 
-    property: Property = Field(description="Which property of DESIGN §5.")
+    property: Property = Field(description="Which property of docs/design.md §5.")
     agent: Name | None = Field(
         None,
         description="The agent (required for sync and satisfaction; optional for "
@@ -189,7 +189,7 @@ class CheckEntrySpec(_Strict):
 
 
 class ScenarioSpec(_Strict):
-    """A syncguard scenario, ``format: syncguard/1`` (DESIGN §6)."""
+    """A syncguard scenario, ``format: syncguard/1`` (docs/design.md §6)."""
 
     model_config = ConfigDict(title="syncguard scenario (format syncguard/1)")
 

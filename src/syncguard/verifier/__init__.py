@@ -1,5 +1,5 @@
 """The verifier: the paper's guarantees as bounded properties, the search over disturbances,
-verdicts, and counterexample traces confirmed by the reference executor (DESIGN §5, §7)."""
+verdicts, and counterexample traces confirmed by the reference executor (docs/design.md §5, §7)."""
 
 from syncguard.verifier.check import Verdict, check
 from syncguard.verifier.properties import PROPERTIES, PropertySpec, judge

@@ -30,7 +30,7 @@ Status = Literal["holds", "violated", "vacuous", "unknown"]
 
 @dataclass(frozen=True)
 class Verdict:
-    """A property's verdict as plain data (DESIGN §5).
+    """A property's verdict as plain data (docs/design.md §5).
 
     ``data()`` is deterministic (no wall-clock times): the same input gives the same JSON
     byte for byte; ``seconds`` is kept apart for people.

@@ -1,4 +1,4 @@
-"""The paper's guarantees as properties of one run (DESIGN §5).
+"""The paper's guarantees as properties of one run (docs/design.md §5).
 
 A property is judged on a run's records, step by step, so the search can stop a branch as
 soon as the verdict of every extension is known: :func:`judge` returns ``PENDING`` until then.
@@ -21,7 +21,7 @@ from syncguard.executor import StepRecord
 from syncguard.model import JointPlan, Mission, next_sync_step
 
 PROPERTIES = ("plan", "theorem1", "sync", "satisfaction", "theorem2", "recoverability")
-"""Every property name of DESIGN §5."""
+"""Every property name of docs/design.md §5."""
 
 Kind = Literal["pending", "excluded", "vacuous", "ok", "fail"]
 

@@ -1,4 +1,4 @@
-# Lemma 1 read literally fails under its own hypothesis (DESIGN §5: "in sync at k*_i" is read at
+# Lemma 1 read literally fails under its own hypothesis (docs/design.md §5: "in sync at k*_i" is read at
 # exactly k*_i). Line w - d - e1 - e2, depot d, U starts on d, sites at w and e2, H = 5.
 # The makespan-optimal plan at step 0 is d w d e1 e2 (all visited by 4; the other order needs
 # 5 moves to e2 and back to w = step 5... d e1 e2 e1 d w visits w only at 5), so k*_U = 2.
