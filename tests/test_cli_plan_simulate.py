@@ -46,7 +46,7 @@ def test_plan_json(capsys: pytest.CaptureFixture[str]) -> None:
 def test_plan_infeasible_explains_and_exits_1(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = cli(capsys, "plan", str(EXAMPLES / "e3_no_energy.yaml"))
     assert code == 1
-    assert "conflict between site far" in out
+    assert "site far cannot be visited: U (at a, 3 hops away) can make at most 2 moves" in out
     code, out, _ = cli(capsys, "plan", str(EXAMPLES / "e3_no_energy.yaml"), "--json")
     assert code == 1
     assert json.loads(out)["conflict"] == ["site far"]

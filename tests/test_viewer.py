@@ -126,9 +126,11 @@ def test_missing_scenario_is_a_warning_and_a_schematic_map(
 ) -> None:
     monkeypatch.chdir(tmp_path)
     out = tmp_path / "v.html"
-    code, _, err = cli(capsys, "trace", "render", str(FIG2_TRACES[0]), "-o", str(out))
+    trace = tmp_path / "t.json"  # outside the repository: its scenario is nowhere to be found
+    trace.write_bytes(FIG2_TRACES[0].read_bytes())
+    code, _, err = cli(capsys, "trace", "render", str(trace), "-o", str(out))
     assert code == 0
-    assert "not found" in err
+    assert "not found" in err and "--scenario FILE" in err
     data = embedded(out.read_text("utf-8"))
     assert data["map"]["layout"] == "schematic" and data["warnings"]
     assert data["steps"][0]["realized"]["G"]["node"] in data["map"]["nodes"]
@@ -223,7 +225,7 @@ def test_write_is_atomic(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A failure while writing leaves the old file as it was and no temporary file."""
-    from syncguard.cli import viewer
+    from syncguard.cli import files
 
     out = tmp_path / "v.html"
     out.write_text("old", "utf-8")
@@ -231,7 +233,7 @@ def test_write_is_atomic(
     def fail(src: str, dst: str) -> None:
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(viewer.os, "replace", fail)
+    monkeypatch.setattr(files.os, "replace", fail)
     code, _, err = cli(
         capsys,
         "trace",

@@ -19,7 +19,7 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-from syncguard.cli import output
+from syncguard.cli import helptext, output
 from syncguard.cli.common import load_or_exit
 from syncguard.cli.exit_codes import BAD_INPUT, OK, VIOLATED
 from syncguard.model.exceptions import SyncguardError
@@ -294,30 +294,56 @@ def header_lines(trace: dict[str, Any], trace_file: str) -> list[str]:
     return lines
 
 
+SHOW_EXAMPLE = """\b
+Example:
+  syncguard trace show trace.json --changes --steps 2:6
+"""
+
+
 def show(
-    trace_file: Annotated[str, typer.Argument(help="Trace file (JSON).", show_default=False)],
+    trace_file: Annotated[
+        str,
+        typer.Argument(
+            metavar="TRACE", help="Trace file (JSON), as verify writes them.", show_default=False
+        ),
+    ],
     agents: Annotated[
         list[str] | None,
-        typer.Option("--agent", help="Show only this agent (repeat for more).", show_default=False),
+        typer.Option(
+            "--agent",
+            metavar="AGENT",
+            help="Show only this agent; repeat for more.",
+            show_default=False,
+        ),
     ] = None,
     steps_opt: Annotated[
         str | None,
         typer.Option(
-            "--steps", help="Show only steps A:B (inclusive; A: or :B or A).", show_default=False
+            "--steps",
+            metavar="A:B",
+            help="Show only steps A to B (inclusive); A: and :B leave one end open, a single "
+            "number shows one step.",
+            show_default=False,
         ),
     ] = None,
     changes: Annotated[
         bool,
         typer.Option(
             "--changes",
-            help="Show only steps where something happened (disturbance, recovery, sync, new "
-            "plan, site, planner failure, the violation).",
+            help="Show only the steps where something happened: a disturbance, recovery, sync, "
+            "new plan, site visit, planner failure or the violation.",
         ),
     ] = False,
 ) -> None:
-    """Show a counterexample trace step by step, per agent, with the violation marked.
+    """Print a counterexample trace step by step, agent by agent, with the violation marked.
 
-    Exit 0, or 2 for a file that is not a valid trace (the message locates the problem).
+    Each cell holds the agent's realized state (node/e<energy>; * in sync), then e:, b: and
+    p:, the agent's own (eigen) plan, the planner's belief of it and the planner's plan for
+    that step, and what happened to the agent: disturbances, recoveries, uploads, site visits,
+    new plans.
+
+    Exit status: 0, or 2 for a file that is not a valid trace (the message locates the
+    problem).
     """
     trace = read_trace(trace_file)
     names: list[str] = list(trace["agents"])
@@ -360,38 +386,104 @@ def show(
 # -- replay -----------------------------------------------------------------------------------
 
 
-def scenario_path(recorded: str, trace_file: str) -> str:
-    """Where the trace's scenario is: as recorded (relative to the current directory), else
-    relative to the trace's directory or the one above it (``syncguard-traces/``'s parent)."""
-    candidate = Path(recorded)
-    if candidate.is_absolute() or candidate.exists():
-        return recorded
-    here = Path(trace_file).parent
-    for base in (here, here.parent):
-        if (base / candidate).exists():
-            return str(base / candidate)
-    return recorded
+def scenario_bases(recorded: str, trace_file: str) -> list[Path]:
+    """The directories a relative recorded scenario path is tried against, in order: the
+    trace's directory and each of its ancestors (a checked-in trace records a path relative to
+    the repository root, ``verify``'s default ``syncguard-traces/`` one relative to its parent),
+    then the current directory. Empty for an absolute path."""
+    import os
+
+    if Path(recorded).is_absolute():
+        return []
+    here = Path(os.path.abspath(trace_file)).parent
+    bases: list[Path] = []
+    for base in (here, *here.parents, Path.cwd()):
+        if base not in bases:
+            bases.append(base)
+    return bases
+
+
+def _shown(path: Path) -> str:
+    """``path`` relative to the current directory when it lies below it, else absolute."""
+    try:
+        return str(path.relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)
+
+
+def _file_sha256(path: Path) -> str | None:
+    import hashlib
+
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def find_scenario(recorded: str, sha256: str | None, trace_file: str) -> str | None:
+    """The scenario file a trace names, or ``None`` when none of :func:`scenario_bases` holds
+    it. An absolute path is taken as it is. When several candidates exist, the first whose
+    SHA-256 is the trace's wins (if none is, the first: replay then reports the difference)."""
+    if Path(recorded).is_absolute():
+        return recorded if Path(recorded).is_file() else None
+    found = [base / recorded for base in scenario_bases(recorded, trace_file)]
+    found = [c for c in found if c.is_file()]
+    if len(found) > 1 and sha256 is not None:
+        for candidate in found:
+            if _file_sha256(candidate) == sha256:
+                return _shown(candidate)
+    return _shown(found[0]) if found else None
+
+
+def scenario_not_found(recorded: str, trace_file: str) -> str:
+    """Why a trace's scenario was not found: what was tried, and the way out."""
+    bases = scenario_bases(recorded, trace_file)
+    if not bases:
+        return f"{trace_file}: scenario {recorded}: no such file; give --scenario FILE"
+    cwd = Path.cwd()
+    tried = ", ".join(f"{b} (the current directory)" if b == cwd else str(b) for b in bases)
+    return (
+        f"{trace_file}: scenario {recorded}: not found relative to the trace's directory, its "
+        f"parents or the current directory (tried {tried}); give --scenario FILE"
+    )
+
+
+REPLAY_EXAMPLE = """\b
+Example:
+  syncguard trace replay trace.json
+"""
 
 
 def replay_command(
-    trace_file: Annotated[str, typer.Argument(help="Trace file (JSON).", show_default=False)],
+    trace_file: Annotated[
+        str, typer.Argument(metavar="TRACE", help="Trace file (JSON).", show_default=False)
+    ],
     scenario: Annotated[
         str | None,
         typer.Option(
             "--scenario",
-            help="The scenario file (default: the path recorded in the trace).",
+            metavar="FILE",
+            help="The scenario file (default: the one the trace names, looked up relative to "
+            "the trace's directory, its parents and the current directory).",
             show_default=False,
         ),
     ] = None,
 ) -> None:
     """Replay a trace through the reference executor and check it step by step.
 
-    Checks every step against the executor (docs/design.md §3), every recorded plan against its
-    planning problem, the scenario's SHA-256, and the claimed violation. Prints "confirmed"
-    and exits 0 only if all agree; otherwise prints every problem and exits 1 (2: bad input).
+    Checks every step against the executor, every recorded plan against its planning problem,
+    the scenario's SHA-256 and the claimed violation.
+
+    Exit status: 0 (and "confirmed") only if all agree; 1 otherwise, with every problem
+    printed; 2 for bad input.
     """
     trace = read_trace(trace_file)
-    path = scenario or scenario_path(trace["scenario"]["path"], trace_file)
+    path = scenario
+    if path is None:
+        recorded = trace["scenario"]["path"]
+        path = find_scenario(recorded, trace["scenario"].get("sha256"), trace_file)
+        if path is None:
+            raise _bad(scenario_not_found(recorded, trace_file))
     sc = load_or_exit(path)
     out = output.stdout()
     try:
@@ -420,18 +512,30 @@ def replay_command(
 RENDER_SUFFIXES = (".html", ".svg", ".png", ".dot")
 
 
+RENDER_EXAMPLES = """\b
+Examples:
+  syncguard trace render trace.json -o view.html
+  syncguard trace render trace.json -o plans.svg
+"""
+
+
 def render_command(
     trace_file: Annotated[
         str,
-        typer.Argument(help="Trace file, or a run record of simulate --out.", show_default=False),
+        typer.Argument(
+            metavar="TRACE",
+            help="Trace file, or a run record of simulate --out.",
+            show_default=False,
+        ),
     ],
     out_file: Annotated[
         str,
         typer.Option(
             "-o",
             "--out",
-            help="Output file: .html (the interactive viewer), or .svg, .png, .dot (graphviz "
-            "renders of the plan versions).",
+            metavar="FILE",
+            help="Output file: .html (the viewer page), or .svg, .png or .dot (the plan "
+            "versions, drawn by graphviz).",
             show_default=False,
         ),
     ],
@@ -439,17 +543,22 @@ def render_command(
         str | None,
         typer.Option(
             "--scenario",
-            help="The scenario file, for the map (default: the path recorded in the trace).",
+            metavar="FILE",
+            help="The scenario file, for the map (default: the one the trace names).",
             show_default=False,
         ),
     ] = None,
 ) -> None:
-    """Render a trace: a self-contained HTML viewer, or graph renders of its plan versions.
+    """Render a trace as an HTML viewer page, or draw its plan versions with graphviz.
 
-    The HTML page (no network access, works from file://) shows the map with every agent at
-    the current step, a step slider, the selected agent's realized path, eigen plan, the
-    planner's belief and plan, disturbances, recoveries, a timeline and the violation. Exit 0,
-    or 2 for bad input (an invalid trace, an unknown suffix, a missing output directory).
+    The suffix of -o picks the output. The .html page is self-contained (no network access,
+    it works from file://): the map with every agent at the current step, a step slider, the
+    selected agent's realized path, eigen plan, the planner's belief and plan, disturbances,
+    recoveries, a timeline and the violation. .svg, .png and .dot draw which plan every agent
+    held at every step, with the planner's plan versions.
+
+    Exit status: 0, or 2 for bad input (an invalid trace, an unknown suffix, a missing output
+    directory).
     """
     from syncguard.cli import viewer
 
@@ -477,10 +586,11 @@ def render_command(
     mission = None
     path: str | None = scenario
     if path is None and not run:
-        path = scenario_path(data["scenario"]["path"], trace_file)
-        if not Path(path).is_file():
-            warnings.append(f"scenario {path} not found: the map shows only the trace's nodes")
-            path = None
+        recorded = data["scenario"]["path"]
+        path = find_scenario(recorded, data["scenario"].get("sha256"), trace_file)
+        if path is None:
+            why = scenario_not_found(recorded, trace_file).removeprefix(f"{trace_file}: ")
+            warnings.append(f"{why} for the map (it shows only the trace's nodes)")
     if path is not None:
         sc = load_or_exit(path)
         mission = sc.mission
@@ -508,11 +618,30 @@ def render_command(
 def register(app: typer.Typer) -> None:
     """Add the ``trace`` sub-app to ``app``."""
     sub = typer.Typer(
-        help="Show, replay and render counterexample traces (syncguard-trace/1).",
+        cls=helptext.Group,
+        help="Show, replay and render counterexample traces (format syncguard-trace/1).",
+        short_help="Show, replay and render counterexample traces.",
+        epilog="Run 'syncguard trace COMMAND -h' for the options of a command.",
         no_args_is_help=True,
+        rich_markup_mode=None,
         context_settings={"help_option_names": ["-h", "--help"]},
     )
-    sub.command("show")(show)
-    sub.command("replay")(replay_command)
-    sub.command("render")(render_command)
+    sub.command(
+        "show",
+        cls=helptext.Command,
+        short_help="Print a trace step by step, per agent.",
+        epilog=SHOW_EXAMPLE,
+    )(show)
+    sub.command(
+        "replay",
+        cls=helptext.Command,
+        short_help="Re-run a trace through the reference executor.",
+        epilog=REPLAY_EXAMPLE,
+    )(replay_command)
+    sub.command(
+        "render",
+        cls=helptext.Command,
+        short_help="Draw a trace: HTML viewer or plan versions.",
+        epilog=RENDER_EXAMPLES,
+    )(render_command)
     app.add_typer(sub, name="trace")

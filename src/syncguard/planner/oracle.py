@@ -17,6 +17,7 @@ from syncguard.model.constraints import (
     energy_spent,
     makespan,
 )
+from syncguard.planner.explain import explanation
 
 
 @dataclass(frozen=True)
@@ -47,10 +48,10 @@ class Infeasible:
     stats: SolveStats
 
     def explanation(self, problem: PlanningProblem) -> str:
-        where = f"no plan from step {problem.step} within horizon {problem.mission.horizon}"
-        if not self.conflict:
-            return f"{where}: the start state itself admits no trajectory"
-        return f"{where}: conflict between " + ", ".join(self.conflict)
+        """``no plan from step K within horizon H: …``: the groups in conflict, and for those
+        that cheap checks (hops, kinds, nodes, energy; no solver) show impossible on their own,
+        why (:mod:`syncguard.planner.explain`)."""
+        return explanation(problem, self.conflict)
 
 
 @dataclass(frozen=True)

@@ -109,8 +109,16 @@ def check(
     expect: str | None = None,
     line: int = 0,
     column: int = 0,
+    started: float | None = None,
 ) -> Verdict:
     """Check ``spec`` on ``scenario``.
+
+    Parameters
+    ----------
+    budget_seconds
+        The time budget; it counts from ``started`` (a ``time.monotonic()`` value, default
+        now), so a caller that spent part of it already (loading the scenario) passes when
+        the budget began.
 
     Returns
     -------
@@ -123,7 +131,7 @@ def check(
     InternalError
         A counterexample the executor does not confirm (a bug).
     """
-    start = time.monotonic()
+    start = time.monotonic() if started is None else started
     deadline = None if budget_seconds is None else start + budget_seconds
     mission = scenario.mission
     if spec.algorithm is not None:
@@ -139,7 +147,7 @@ def check(
         "column": column,
         "provenance": _provenance(scenario, mission),
     }
-    timeout_ms = None if budget_seconds is None else max(1, int(budget_seconds * 1000))
+    timeout_ms = None if deadline is None else max(1, int((deadline - time.monotonic()) * 1000))
     planner = CachingPlanner(mission, timeout_ms=timeout_ms)
     try:
         if spec.name == "plan":

@@ -10,6 +10,11 @@ never turned into a verdict). A killed worker is replaced by a fresh one for the
 one that survives is reused, so a scenario is loaded once per worker and the import of z3 is
 paid once.
 
+The deadline is ``S`` + :data:`GRACE_SECONDS` after the check is handed to the worker, so
+loading the scenario in the worker, planning τ^0, the search and the answer are all inside the
+budget ``S``; the worker's own cooperative deadline is what is left of ``S`` after loading.
+Starting a worker is not inside it (bounded by :data:`START_SECONDS` instead).
+
 Test-only hook: when the environment variable ``SYNCGUARD_TEST_SLEEP`` is set to a number of
 seconds, the worker sleeps that long (without looking at any budget, like a solver call that
 overruns) before each check. The tests of the hard stop and of Ctrl-C use it; nothing else does.
@@ -38,10 +43,12 @@ TEST_SLEEP_ENV = "SYNCGUARD_TEST_SLEEP"
 """Environment variable of the test-only sleep hook (seconds, in the worker, before a check)."""
 
 GRACE_SECONDS = 0.5
-"""How long after its budget a check may still answer by itself before it is killed."""
+"""How long after its budget (counted from the hand-over of the check to the worker) a check
+may still answer by itself before the worker is killed (docs/verify.md states it)."""
 
 START_SECONDS = 120.0
-"""How long a new worker may take to start (import syncguard and z3)."""
+"""How long a new worker may take to start (import syncguard and z3); not part of a check's
+budget, and past it the check fails as an internal error."""
 
 _POLL = 0.05
 
@@ -85,15 +92,18 @@ def _worker(conn: Connection) -> None:  # pragma: no cover - runs in the child p
             return
         if task is None:
             return
+        received = time.monotonic()
         try:
-            conn.send(("verdict", _run_task(conn, task, scenarios)))
+            conn.send(("verdict", _run_task(conn, task, scenarios, received)))
         except BaseException as exc:
             conn.send(("error", f"{type(exc).__name__}: {exc}", traceback.format_exc()))
 
 
 def _run_task(
-    conn: Connection, task: Task, scenarios: dict[tuple[str, str], Scenario]
+    conn: Connection, task: Task, scenarios: dict[tuple[str, str], Scenario], received: float
 ) -> Verdict:  # pragma: no cover - runs in the child process
+    """Load (or reuse) the scenario and check the task. The check's own budget is what is left
+    of ``task.budget_seconds`` since the task was ``received``: loading counts too."""
     sleep = os.environ.get(TEST_SLEEP_ENV)
     if sleep:
         time.sleep(float(sleep))
@@ -105,6 +115,9 @@ def _run_task(
             raise RuntimeError(f"{task.path} changed while it was being verified")
         scenarios.clear()
         scenarios[key] = scenario
+    budget = task.budget_seconds
+    if budget is not None and time.monotonic() - received >= budget:
+        return budget_verdict(scenario, task, time.monotonic() - received)
     last = [0.0]
 
     def progress(coverage: Coverage) -> None:
@@ -116,11 +129,12 @@ def _run_task(
     return check(
         scenario,
         task.spec,
-        budget_seconds=task.budget_seconds,
+        budget_seconds=budget,
         on_progress=progress,
         expect=task.expect,
         line=task.line,
         column=task.column,
+        started=received,  # loading counts against the budget too
     )
 
 
@@ -214,6 +228,10 @@ class IsolatedChecker:
     ) -> Verdict | CheckFailure:
         """Check ``task`` (of the loaded ``scenario``) in the worker.
 
+        A new worker is started first if needed (up to :data:`START_SECONDS`, outside the
+        budget); from the moment the task is handed to it, the check has
+        ``task.budget_seconds`` (if set) plus :data:`GRACE_SECONDS` before the worker is killed.
+
         Returns
         -------
         Verdict | CheckFailure
@@ -223,6 +241,8 @@ class IsolatedChecker:
             conn = self._start()
         except RuntimeError as exc:
             return CheckFailure(str(exc))
+        # the budget runs from the hand-over: loading in the worker, τ^0, the search and the
+        # answer are all inside it (the worker's own start-up above is not)
         start = time.monotonic()
         deadline = None
         if task.budget_seconds is not None:
@@ -230,7 +250,13 @@ class IsolatedChecker:
         try:
             conn.send(task)
             while True:
-                if conn.poll(_POLL):
+                if deadline is not None and time.monotonic() > deadline:
+                    self.kill()
+                    return budget_verdict(scenario, task, time.monotonic() - start)
+                wait = _POLL
+                if deadline is not None:
+                    wait = min(_POLL, max(0.0, deadline - time.monotonic()))
+                if conn.poll(wait):
                     try:
                         message: tuple[Any, ...] = conn.recv()
                     except (EOFError, OSError):
@@ -247,9 +273,6 @@ class IsolatedChecker:
                 assert self._proc is not None
                 if not self._proc.is_alive():
                     return self._died(start)
-                if deadline is not None and time.monotonic() > deadline:
-                    self.kill()
-                    return budget_verdict(scenario, task, time.monotonic() - start)
         except BaseException:
             self.kill()
             raise
