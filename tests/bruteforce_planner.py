@@ -1,4 +1,5 @@
-"""An exhaustive planner written from docs/design.md §2 and §4 alone, to check the z3 planner against.
+"""An exhaustive planner written from docs/design.md §2 and §4 alone, to check the z3 planner
+against.
 
 Nothing here reuses ``syncguard.model.transitions``, ``syncguard.model.plans`` or the encodings:
 successors, energies, sync predicates and site visits are computed by hand from the raw

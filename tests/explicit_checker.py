@@ -1,4 +1,5 @@
-"""An explicit-state checker of the six properties of docs/design.md §5, written apart from the verifier.
+"""An explicit-state checker of the six properties of docs/design.md §5, written apart from the
+verifier.
 
 Nothing here imports ``syncguard.verifier``. The system under check is the reference executor
 (``syncguard.executor.Executor``) driven by the project's planner (``syncguard.planner.

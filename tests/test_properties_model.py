@@ -1,4 +1,5 @@
-"""Property tests of the model and the executor against brute force written from docs/design.md §2–§3.
+"""Property tests of the model and the executor against brute force written from docs/design.md
+§2–§3.
 
 The brute force here does not use ``syncguard.model.transitions``: adjacency comes from the
 graph's edge list and energy from the rules of docs/design.md §2, by hand.

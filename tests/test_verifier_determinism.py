@@ -1,4 +1,5 @@
-"""Verdicts and traces are deterministic (docs/design.md §4, §7): the same scenario checked twice gives
+"""Verdicts and traces are deterministic (docs/design.md §4, §7): the same scenario checked twice
+gives
 equal ``Verdict.data()`` and equal traces, and so does a fresh interpreter with another
 ``PYTHONHASHSEED`` — byte for byte."""
 

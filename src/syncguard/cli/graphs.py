@@ -14,9 +14,7 @@ programs the ``.dot`` source is still written next to the requested file and
 from __future__ import annotations
 
 import html
-import os
 import subprocess
-import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,6 +25,7 @@ import typer
 
 from syncguard.cli import output
 from syncguard.cli.exit_codes import BAD_INPUT
+from syncguard.cli.files import write_atomic
 from syncguard.model import Mission
 from syncguard.model.exceptions import SyncguardError
 from syncguard.model.sync import AtRegion
@@ -72,22 +71,6 @@ def _check_target(out_path: str) -> tuple[Path, str]:
     return target, suffix
 
 
-def _write_atomic(target: Path, data: bytes) -> None:
-    """Write ``data`` to ``target`` so that a failure never leaves a half-written file."""
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the usual permissions
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def write_graph(source: str, out_path: str, engine: str = "dot") -> list[str]:
     """Write the graphviz ``source`` to ``out_path`` as SVG, PNG or DOT (by suffix).
 
@@ -111,16 +94,19 @@ def write_graph(source: str, out_path: str, engine: str = "dot") -> list[str]:
         Unknown suffix, missing directory, or graphviz failed on the source.
     GraphvizNotFound
         The layout program is missing; the ``.dot`` source was written next to ``out_path``.
+    typer.Exit
+        The file cannot be written (:func:`syncguard.cli.files.write_atomic` printed why;
+        exit code 2).
     """
     target, suffix = _check_target(out_path)
     if suffix == ".dot":
-        _write_atomic(target, source.encode("utf-8"))
+        write_atomic(target, source, what="picture")
         return [str(target)]
     try:
         data = graphviz.Source(source, engine=engine).pipe(format=suffix[1:], quiet=True)
     except graphviz.ExecutableNotFound:
         dot_path = target.with_suffix(".dot")
-        _write_atomic(dot_path, source.encode("utf-8"))
+        write_atomic(dot_path, source, what="graphviz source")
         raise GraphvizNotFound(
             f"{out_path}: the graphviz program {engine!r} was not found; wrote the source "
             f"{dot_path} instead; {INSTALL_HINT}",
@@ -129,7 +115,7 @@ def write_graph(source: str, out_path: str, engine: str = "dot") -> list[str]:
     except (graphviz.CalledProcessError, subprocess.CalledProcessError) as exc:
         detail = exc.stderr.decode("utf-8", "replace").strip() if exc.stderr else str(exc)
         raise RenderError(f"{out_path}: graphviz failed: {detail}") from None
-    _write_atomic(target, data)
+    write_atomic(target, data, what="picture")
     return [str(target)]
 
 

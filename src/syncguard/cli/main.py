@@ -1,7 +1,9 @@
 """The ``syncguard`` command: builds the typer app and runs it with docs/design.md §8's exit codes.
 
 Each command lives in its own module of :mod:`syncguard.cli` with a ``register(app)``
-function; add new ones to :data:`COMMANDS`.
+function; add new ones to :data:`COMMANDS`. A command's help is its function's docstring (plain
+text: click rewraps paragraphs; a paragraph after a line holding only ``\\b`` is kept as it
+is), ``short_help`` is its line in ``syncguard -h``, and ``epilog`` holds an example.
 """
 
 from __future__ import annotations
@@ -9,13 +11,14 @@ from __future__ import annotations
 import sys
 import traceback
 from collections.abc import Callable, Sequence
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from typer.exceptions import TyperException
 
 from syncguard import __version__
 from syncguard.cli import (
+    helptext,
     output,
     plan_cmd,
     render_cmd,
@@ -47,8 +50,28 @@ def _version(value: bool) -> None:
         raise typer.Exit(OK)
 
 
+HELP = "Plan and verify multi-agent missions under opportunistic synchronization."
+
+EPILOG = """\
+Run 'syncguard COMMAND -h' for the options of a command.
+
+Exit status: 0 success; 1 a property is violated, a verdict is not as expected, or (plan) there
+is no plan; 2 bad input or usage; 3 no violation but some verdict unknown; 4 internal error (a
+bug: please report it); 130 interrupted.
+"""
+
+CONTEXT_SETTINGS: dict[str, Any] = {
+    "help_option_names": ["-h", "--help"],
+    "max_content_width": 100,  # wrap at the terminal's width ($COLUMNS), at most 100 columns
+}
+"""Click context settings of the application (inherited by every command)."""
+
+
 def build_app() -> typer.Typer:
     """The typer application with every command registered.
+
+    Help is click's plain layout (``rich_markup_mode=None``): no colour, no boxes, the same text
+    on a terminal and in a pipe, wrapped to ``$COLUMNS`` (at most 100 columns).
 
     Returns
     -------
@@ -56,11 +79,13 @@ def build_app() -> typer.Typer:
     """
     app = typer.Typer(
         name="syncguard",
-        help="Plan and verify multi-agent missions under opportunistic synchronization.",
+        help=HELP,
+        epilog=EPILOG,
         no_args_is_help=True,
         add_completion=False,
         pretty_exceptions_enable=False,
-        context_settings={"help_option_names": ["-h", "--help"]},
+        rich_markup_mode=None,
+        context_settings=CONTEXT_SETTINGS,
     )
 
     @app.callback()
@@ -72,11 +97,57 @@ def build_app() -> typer.Typer:
             ),
         ] = False,
     ) -> None:
-        """Plan and verify multi-agent missions under opportunistic synchronization."""
+        pass
 
+    order: list[str] = []
     for register in COMMANDS:
+        before = set(_names(app))
         register(app)
+        order += [name for name in _names(app) if name not in before]
+    app.info.cls = helptext.ordered_group(order)  # "trace" in its place, not after "schema"
     return app
+
+
+def _names(app: typer.Typer) -> list[str]:
+    commands = [c.name for c in app.registered_commands]
+    groups = [g.name for g in app.registered_groups]
+    return [n for n in commands + groups if isinstance(n, str)]
+
+
+FORMAT_INSTEAD_OF_JSON = "--format json"
+
+
+def _alternatives(exc: Exception) -> list[str] | None:
+    """For an unknown option (click's ``NoSuchOption``), the options the user likely meant:
+    ``--format json`` for ``--json`` on a command with ``--format``, ``--json`` for
+    ``--format`` on one with ``--json``, else click's close matches. ``None`` for other errors."""
+    name = getattr(exc, "option_name", None)
+    if not isinstance(name, str) or not hasattr(exc, "possibilities"):
+        return None
+    ctx = getattr(exc, "ctx", None)
+    command = getattr(ctx, "command", None)
+    known = {opt for param in getattr(command, "params", ()) for opt in param.opts}
+    option = name.split("=", 1)[0]
+    if option in ("--json", "--no-json") and "--format" in known:
+        return [FORMAT_INSTEAD_OF_JSON]
+    if option == "--format" and "--json" in known:
+        return ["--json"]
+    return list(getattr(exc, "possibilities", None) or [])  # best match first
+
+
+def _show_usage_error(exc: TyperException) -> None:
+    """Print a usage error as click does, with "did you mean ...?" for an unknown option."""
+    alternatives = _alternatives(exc)
+    if alternatives:
+        name = getattr(exc, "option_name", "")
+        quoted = " or ".join(f"'{a}'" for a in alternatives)
+        exc.message = f"No such option: {name} (did you mean {quoted}?)"
+        exc.possibilities = None  # type: ignore[attr-defined]  # click's NoSuchOption
+    show = getattr(exc, "show", None)
+    if callable(show):
+        show()
+    else:
+        output.stderr().print(f"Error: {exc.format_message()}", markup=False)
 
 
 def run(argv: Sequence[str] | None = None) -> int:
@@ -99,11 +170,7 @@ def run(argv: Sequence[str] | None = None) -> int:
     except typer.Exit as exc:
         return int(exc.exit_code)
     except TyperException as exc:  # usage errors (exit code 2) and other command-line errors
-        show = getattr(exc, "show", None)
-        if callable(show):
-            show()
-        else:
-            output.stderr().print(f"Error: {exc.format_message()}", markup=False)
+        _show_usage_error(exc)
         return BAD_INPUT
     except (KeyboardInterrupt, typer.Abort):
         output.stderr().print("interrupted", markup=False)

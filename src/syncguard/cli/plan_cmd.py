@@ -8,7 +8,7 @@ from typing import Annotated, Any
 import typer
 from rich.table import Table
 
-from syncguard.cli import output
+from syncguard.cli import helptext, output
 from syncguard.cli.common import load_or_exit
 from syncguard.cli.exit_codes import OK, UNKNOWN, VIOLATED
 from syncguard.executor import serialize
@@ -54,17 +54,35 @@ def plan_table(mission: Mission, plan: JointPlan) -> Table:
     return table
 
 
+EXAMPLE = """\b
+Example:
+  syncguard plan docs/examples/first_mission.yaml
+"""
+
+
 def plan(
-    scenario: Annotated[str, typer.Argument(help="Scenario file.", show_default=False)],
-    as_json: Annotated[bool, typer.Option("--json", help="Print JSON for machines.")] = False,
+    scenario: Annotated[
+        str, typer.Argument(metavar="SCENARIO", help="Scenario file.", show_default=False)
+    ],
+    as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
     timeout: Annotated[
-        float | None, typer.Option("--timeout", help="Solver budget per query, seconds.")
+        float | None,
+        typer.Option(
+            "--timeout",
+            metavar="SECONDS",
+            help="Solver budget per query, in seconds.",
+            show_default=False,
+        ),
     ] = None,
 ) -> None:
-    """Plan the mission from its start state (τ^0) and print the plan.
+    """Plan the mission from its start state and print the plan (τ^0).
 
-    Exit 0 with a plan, 1 if there is none (the explanation names the constraints in
-    conflict), 3 if the solver gave no answer in time, 2 for a bad scenario.
+    Prints the joint plan step by step (* marks a state in the agent's sync states), each
+    agent's sync steps and which agent visits which site when. When there is no plan, the
+    explanation names the constraints in conflict.
+
+    Exit status: 0 with a plan, 1 if there is none, 3 if the solver gave no answer in time, 2
+    for a bad scenario.
     """
     sc = load_or_exit(scenario)
     mission = sc.mission
@@ -140,4 +158,9 @@ def plan(
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("plan")(plan)
+    app.command(
+        "plan",
+        cls=helptext.Command,
+        short_help="Plan a mission from its start state.",
+        epilog=EXAMPLE,
+    )(plan)

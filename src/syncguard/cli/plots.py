@@ -5,16 +5,18 @@ from __future__ import annotations
 import itertools
 import statistics
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, BinaryIO
 
 from syncguard.executor import StepRecord
 from syncguard.model import Mission
 from syncguard.verifier.sweep import SweepRow
 
 
-def sweep_plot(rows: Sequence[SweepRow], horizon: int, title: str, path: str) -> None:
+def sweep_plot(rows: Sequence[SweepRow], horizon: int, title: str, path: str | BinaryIO) -> None:
     """Fig. 3: disturbance level vs task time; aborted runs in a band above the horizon;
-    colour says whether Theorem 2's conditions held in the run."""
+    colour says whether Theorem 2's conditions held in the run.
+
+    ``path`` is a file name (its suffix picks the format) or a binary stream (PNG)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -89,7 +91,7 @@ def sweep_plot(rows: Sequence[SweepRow], horizon: int, title: str, path: str) ->
         title_fontsize=7,
     )
     fig.tight_layout()
-    fig.savefig(path)
+    fig.savefig(path, format=None if isinstance(path, str) else "png")
     plt.close(fig)
 
 

@@ -6,25 +6,39 @@ from typing import Annotated
 
 import typer
 
+from syncguard.cli import helptext
 from syncguard.cli.common import load_or_exit
 from syncguard.cli.exit_codes import OK
 from syncguard.cli.graphs import render_or_exit, render_scenario
 
+EXAMPLE = """\b
+Example:
+  syncguard render scenario.yaml -o map.svg
+"""
+
 
 def render(
-    scenario: Annotated[str, typer.Argument(help="Scenario file.", show_default=False)],
+    scenario: Annotated[
+        str, typer.Argument(metavar="SCENARIO", help="Scenario file.", show_default=False)
+    ],
     out: Annotated[
         str,
         typer.Option(
-            "-o", "--out", help="Picture to write: .svg, .png or .dot.", show_default=False
+            "-o",
+            "--out",
+            metavar="FILE",
+            help="Picture to write: .svg, .png or .dot (the suffix picks the format).",
+            show_default=False,
         ),
     ],
 ) -> None:
-    """Draw the scenario's map: nodes at their coordinates, edges, regions, agents' starts,
-    sync locations and task sites.
+    """Draw a scenario's map with graphviz.
 
-    The suffix of -o picks the format: .svg and .png need graphviz's programs; .dot is the
-    source. Exit 0 when written; 2 for a bad scenario, a bad output path, or when graphviz is
+    The map shows the nodes at their coordinates, the edges, regions, the agents' starts,
+    the sync locations and the task sites. .svg and .png need graphviz's programs; .dot is
+    the source for them.
+
+    Exit status: 0 when written; 2 for a bad scenario, a bad output path, or when graphviz is
     missing (the .dot source is then written next to the requested file).
     """
     sc = load_or_exit(scenario)
@@ -34,4 +48,9 @@ def render(
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("render")(render)
+    app.command(
+        "render",
+        cls=helptext.Command,
+        short_help="Draw a scenario's map (SVG, PNG or DOT).",
+        epilog=EXAMPLE,
+    )(render)

@@ -6,15 +6,14 @@ import csv
 import io
 import os
 import sys
-import tempfile
-from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from syncguard.cli import output
+from syncguard.cli import helptext, output
 from syncguard.cli.common import load_or_exit
 from syncguard.cli.exit_codes import BAD_INPUT, OK
+from syncguard.cli.files import check_directory, write_atomic
 from syncguard.verifier.sweep import COLUMNS, SweepRow, sweep
 
 
@@ -28,38 +27,64 @@ def _levels(text: str) -> list[float]:
     return values
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+EXAMPLE = """\b
+Example:
+  syncguard sweep scenario.yaml --seeds 8 --png fig3.png
+"""
 
 
 def sweep_command(
-    scenario: Annotated[str, typer.Argument(help="Scenario file (with an envelope).")],
+    scenario: Annotated[
+        str,
+        typer.Argument(
+            metavar="SCENARIO",
+            help="Scenario file with a disturbance envelope.",
+            show_default=False,
+        ),
+    ],
     levels: Annotated[
-        str, typer.Option("--levels", help="Disturbance levels, comma-separated, in [0, 1].")
+        str,
+        typer.Option(
+            "--levels",
+            metavar="LEVELS",
+            help="Disturbance levels between 0 and 1, separated by commas.",
+        ),
     ] = "0,0.05,0.1,0.2,0.3",
     seeds: Annotated[
-        int, typer.Option("--seeds", min=1, help="Runs per level (seeds 0..N-1).")
+        int,
+        typer.Option(
+            "--seeds", min=1, metavar="N", help="Runs per level, with seeds from --first-seed on."
+        ),
     ] = 10,
-    first_seed: Annotated[int, typer.Option("--first-seed", help="First seed.")] = 0,
-    jobs: Annotated[int, typer.Option("--jobs", min=1, help="Worker processes.")] = os.cpu_count()
-    or 1,
-    csv_path: Annotated[str, typer.Option("--csv", help="CSV file to write.")] = "sweep.csv",
+    first_seed: Annotated[
+        int, typer.Option("--first-seed", metavar="N", help="The first seed.")
+    ] = 0,
+    jobs: Annotated[
+        int,
+        typer.Option(
+            "--jobs",
+            min=1,
+            metavar="N",
+            help="Worker processes.",
+            show_default="the number of CPUs",
+        ),
+    ] = os.cpu_count() or 1,
+    csv_path: Annotated[
+        str, typer.Option("--csv", metavar="FILE", help="CSV file to write.")
+    ] = "sweep.csv",
     png_path: Annotated[
-        str | None, typer.Option("--png", help="Plot to write (PNG); none if omitted.")
+        str | None,
+        typer.Option(
+            "--png", metavar="FILE", help="Also draw the plot to FILE (PNG).", show_default=False
+        ),
     ] = None,
 ) -> None:
-    """Run many seeded simulations over a grid of disturbance levels (Fig. 3).
+    """Run many seeded simulations over a grid of disturbance levels (the paper's Fig. 3).
 
     Writes a CSV with one row per run (seed, level, task time, aborted, whether Theorem 2's
-    conditions held) and optionally a PNG plot. The same seeds give the same CSV.
+    conditions held) and, with --png, a plot. The same seeds give the same CSV.
+
+    Exit status: 0, or 2 for bad input (no envelope, a bad level, a missing output directory).
     """
     sc = load_or_exit(scenario)
     err = output.stderr()
@@ -67,11 +92,8 @@ def sweep_command(
         err.print(f"{scenario}: disturbances.envelope: a sweep needs an envelope", markup=False)
         raise typer.Exit(BAD_INPUT)
     grid_levels = _levels(levels)
-    targets = [Path(csv_path)] + ([Path(png_path)] if png_path else [])
-    for target in targets:
-        if not target.parent.exists():
-            err.print(f"{target}: directory {target.parent} does not exist", markup=False)
-            raise typer.Exit(BAD_INPUT)
+    for target in [csv_path] + ([png_path] if png_path else []):
+        check_directory(target)  # before the runs, not after them
     total = len(grid_levels) * seeds
     done = 0
 
@@ -95,20 +117,14 @@ def sweep_command(
     writer.writerow(COLUMNS)
     for row in rows:
         writer.writerow(row.csv_cells())
-    _atomic_write(Path(csv_path), buf.getvalue().encode())
+    write_atomic(csv_path, buf.getvalue(), what="CSV")
     if png_path:
         from syncguard.cli.plots import sweep_plot
 
-        fd, tmp = tempfile.mkstemp(dir=Path(png_path).parent, suffix=".png")
-        os.close(fd)
-        try:
-            sweep_plot(
-                rows, sc.mission.horizon, f"{sc.mission.name}: disturbance vs task time", tmp
-            )
-            os.replace(tmp, png_path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        picture = io.BytesIO()
+        title = f"{sc.mission.name}: disturbance vs task time"
+        sweep_plot(rows, sc.mission.horizon, title, picture)
+        write_atomic(png_path, picture.getvalue(), what="plot")
     out = output.stdout()
     out.print(
         f"{scenario}: {len(rows)} runs → {csv_path}" + (f", {png_path}" if png_path else ""),
@@ -130,4 +146,9 @@ def sweep_command(
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("sweep")(sweep_command)
+    app.command(
+        "sweep",
+        cls=helptext.Command,
+        short_help="Simulate seeded runs over disturbance levels (Fig. 3).",
+        epilog=EXAMPLE,
+    )(sweep_command)

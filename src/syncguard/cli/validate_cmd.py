@@ -6,15 +6,23 @@ from typing import Annotated
 
 import typer
 
-from syncguard.cli import output
+from syncguard.cli import helptext, output
 from syncguard.cli.exit_codes import BAD_INPUT, OK
 from syncguard.model.exceptions import ScenarioError
 from syncguard.scenario import load_scenario
 
+EXAMPLE = """\b
+Example:
+  syncguard validate docs/examples/first_mission.yaml
+"""
+
 
 def validate(
     files: Annotated[
-        list[str], typer.Argument(help="Scenario files (format syncguard/1).", show_default=False)
+        list[str],
+        typer.Argument(
+            metavar="FILE", help="Scenario files (format syncguard/1).", show_default=False
+        ),
     ],
     quiet: Annotated[
         bool, typer.Option("--quiet", "-q", help="Print nothing for valid files.")
@@ -22,8 +30,10 @@ def validate(
 ) -> None:
     """Check scenario files: syntax, keys, types, ranges and names.
 
-    Prints ``FILE:LINE:COL: field: message`` on standard error for every problem and
-    ``FILE: ok`` on standard output for every valid file. Exit 0 if all are valid, 2 if not.
+    Every problem is printed on standard error as FILE:LINE:COL: field: message, and every
+    valid file as FILE: ok on standard output.
+
+    Exit status: 0 if every file is valid, 2 if not.
     """
     out, err = output.stdout(), output.stderr()
     invalid = 0
@@ -47,4 +57,9 @@ def validate(
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("validate")(validate)
+    app.command(
+        "validate",
+        cls=helptext.Command,
+        short_help="Check scenario files for problems.",
+        epilog=EXAMPLE,
+    )(validate)

@@ -29,7 +29,7 @@ from rich.progress import (
 )
 from rich.table import Table
 
-from syncguard.cli import output
+from syncguard.cli import helptext, output
 from syncguard.cli.common import write_json
 from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, INTERRUPTED, OK, UNKNOWN, VIOLATED
 from syncguard.model.exceptions import Problem, ScenarioError
@@ -159,16 +159,28 @@ def _progress(total: int) -> Iterator[Progress | None]:
         yield progress
 
 
+EXAMPLES = """\b
+Examples:
+  syncguard verify scenario.yaml
+  syncguard verify *.yaml --property sync --agent A1
+  syncguard verify *.yaml --format junit > junit.xml
+"""
+
+
 def verify(
     files: Annotated[
-        list[str], typer.Argument(help="Scenario files (format syncguard/1).", show_default=False)
+        list[str],
+        typer.Argument(
+            metavar="FILE", help="Scenario files (format syncguard/1).", show_default=False
+        ),
     ],
     prop: Annotated[
         str | None,
         typer.Option(
             "--property",
-            help="Check only this property (default parameters) instead of the files' check: "
-            f"entries: {', '.join(PROPERTIES)}.",
+            metavar="PROPERTY",
+            help="Check only this property, with its default parameters, instead of the files' "
+            f"check: entries. One of: {', '.join(PROPERTIES)}.",
             show_default=False,
         ),
     ] = None,
@@ -176,32 +188,42 @@ def verify(
         str | None,
         typer.Option(
             "--agent",
-            help="With --property: the agent (needed by sync and satisfaction; restricts "
-            "recoverability).",
+            metavar="AGENT",
+            help="The agent of --property: needed by sync and satisfaction; restricts "
+            "recoverability to this agent.",
             show_default=False,
         ),
     ] = None,
     fmt: Annotated[
-        Format, typer.Option("--format", help="Report format on standard output.")
+        Format,
+        typer.Option(
+            "--format",
+            metavar="FORMAT",
+            help="Report on standard output: text, json, junit or sarif.",
+        ),
     ] = Format.text,
     out_dir: Annotated[
-        str, typer.Option("--out-dir", help="Directory for counterexample traces.")
+        str,
+        typer.Option("--out-dir", metavar="DIR", help="Directory for the counterexample traces."),
     ] = "syncguard-traces",
     timeout: Annotated[
         float | None,
         typer.Option(
             "--timeout",
-            help="Budget per check, seconds; a check still running then is stopped (unknown).",
+            metavar="SECONDS",
+            help="Stop a check still running after this many seconds; its verdict is then unknown.",
             show_default=False,
         ),
     ] = None,
 ) -> None:
     """Check the properties of scenario files and report the verdicts.
 
-    Checks every file's check: entries (or only --property), writes a trace per violation to
-    --out-dir, prints a summary. Exit 0 if every verdict matches its expect (and, without
-    expect, holds), 1 if one differs or is violated, 3 if the rest is fine but some verdict is
-    unknown, 2 for bad input, 4 for an internal error, 130 when interrupted.
+    Checks each file's check: entries (or only --property), writes a counterexample trace for
+    each violation to --out-dir and prints a summary.
+
+    Exit status: 0 if every verdict matches its expect (a check without expect must hold); 1
+    if one differs or is violated; 3 if the rest is fine but some verdict is unknown; 2 for bad
+    input; 4 for an internal error; 130 when interrupted.
     """
     _options(prop, agent, timeout)
     err = output.stderr()
@@ -299,16 +321,13 @@ def _write_trace(directory: Path, path: str, trace: dict[str, object]) -> None:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise _usage(f"--out-dir: cannot create {directory}: {exc.strerror or exc}") from None
-    try:
-        write_json(path, trace)
-    except OSError as exc:
-        raise _usage(f"--out-dir: cannot write {path}: {exc.strerror or exc}") from None
+    write_json(path, trace, what="trace")
 
 
 def exit_code(files: list[FileResult]) -> int:
-    """docs/design.md §8 for ``verify``: 4 if a check raised; else 2 if a file was bad input; else 1 if
-    a check failed (a verdict differs from its ``expect``, or is ``violated`` without one);
-    else 3 if a verdict without ``expect`` is ``unknown``; else 0."""
+    """docs/design.md §8 for ``verify``: 4 if a check raised; else 2 if a file was bad input;
+    else 1 if a check failed (a verdict differs from its ``expect``, or is ``violated`` without
+    one); else 3 if a verdict without ``expect`` is ``unknown``; else 0."""
     checks = [c for f in files for c in f.checks]
     if any(c.verdict is None for c in checks):
         return INTERNAL
@@ -398,4 +417,9 @@ def _report(fmt: Format, files: list[FileResult], out_dir: str) -> None:
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("verify")(verify)
+    app.command(
+        "verify",
+        cls=helptext.Command,
+        short_help="Check the properties of scenario files.",
+        epilog=EXAMPLES,
+    )(verify)

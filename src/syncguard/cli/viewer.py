@@ -13,13 +13,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
-import tempfile
 from importlib import resources
-from pathlib import Path
 from typing import Any
 
+from syncguard.cli import files
 from syncguard.model import Mission
 from syncguard.model.sync import AtRegion, WithAgent
 from syncguard.verifier.trace import spec_from_data
@@ -151,10 +149,13 @@ def map_data(mission: Mission | None, steps: list[dict[str, Any]]) -> dict[str, 
 
 
 def _violation_text(violation: dict[str, Any]) -> str:
-    where = f"step {violation['step']}"
-    if violation.get("agent"):
-        where += f", agent {violation['agent']}"
-    return f"Violation at {where}: {violation['what']}"
+    """``Violation at step 3, agent A1: ...``; the step or the agent left out when the trace
+    has none (``null``)."""
+    step, agent = violation.get("step"), violation.get("agent")
+    where = "" if step is None else f" at step {step}"
+    if agent:
+        where += f", agent {agent}"
+    return f"Violation{where}: {violation['what']}"
 
 
 def view_data(
@@ -241,23 +242,8 @@ def render_html(view: dict[str, Any]) -> str:
 
 
 def write_atomic(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file and a rename (never half-written).
-
-    The caller checks that the directory exists.
-    """
-    target = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        umask = os.umask(0o022)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write the page ``text`` to ``path`` with :func:`syncguard.cli.files.write_atomic`."""
+    files.write_atomic(path, text, what="viewer page")
 
 
 __all__ = [

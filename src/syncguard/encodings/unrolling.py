@@ -8,8 +8,8 @@ benchmarks/RESULTS.md):
   and step, declared only for nodes the agent can reach by step ``t`` (domain pruning: a frozen
   prefix pins the domain to one node);
 - energy is order-encoded: ``e{i}_{t}_{j}`` means "energy at step t is at least j", so the
-  transition rules of docs/design.md §2 (move cost, wait cost, recharge capped at C, no transition below
-  0) become short clauses and the whole formula stays propositional;
+  transition rules of docs/design.md §2 (move cost, wait cost, recharge capped at C, no
+  transition below 0) become short clauses and the whole formula stays propositional;
 - the text is built as plain strings and parsed once by the back end: building terms through
   the Python API costs more than solving them.
 

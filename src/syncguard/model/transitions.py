@@ -1,6 +1,7 @@
 """The agent transition relation ``T_i`` and the co-location coupling of the joint system.
 
-docs/design.md §2: ``(v, e) → (v', e')`` with ``v'`` equal to ``v`` or a neighbour of ``v`` among the
+docs/design.md §2: ``(v, e) → (v', e')`` with ``v'`` equal to ``v`` or a neighbour of ``v`` among
+the
 agent's nodes; a move costs ``move_cost``, a wait ``wait_cost``; a wait at a recharge location
 sets ``e' = min(C, e + rate)``; a transition that would take energy below 0 does not exist.
 A co-location recharge needs the charging agent at the same node at both ends of the step.
