@@ -89,9 +89,7 @@ def matches(expected: str, actual: str) -> bool:
     """Whether ``actual`` is ``expected`` with each ``...`` line standing for any lines."""
     want = [DURATION.sub("N s", s.rstrip()) for s in expected.splitlines()]
     got = [DURATION.sub("N s", s.rstrip()) for s in actual.rstrip("\n").splitlines()]
-    pattern = "".join(
-        r"(?:[^\n]*\n)*?" if w == "..." else re.escape(w) + r"\n" for w in want
-    )
+    pattern = "".join(r"(?:[^\n]*\n)*?" if w == "..." else re.escape(w) + r"\n" for w in want)
     return re.fullmatch(pattern, "\n".join(got) + "\n") is not None
 
 

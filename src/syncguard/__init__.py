@@ -41,4 +41,3 @@ __version__ = "0.1.0"
 # Only the version is listed, so that ``help(syncguard)`` is the guide above rather than pages of
 # inherited exception methods; the exceptions stay importable from here.
 __all__ = ["__version__"]
-
