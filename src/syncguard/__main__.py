@@ -1,6 +1,6 @@
 """``python -m syncguard``: the ``syncguard`` command."""
 
-from syncguard.cli.main import main
+from syncguard.cli import main
 
 if __name__ == "__main__":
     main()

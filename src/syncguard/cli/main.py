@@ -187,8 +187,3 @@ def run(argv: Sequence[str] | None = None) -> int:
         err.print(f"details: {details}", markup=False)
         return INTERNAL
     return int(result) if isinstance(result, int) else OK
-
-
-def main() -> None:
-    """Entry point of the ``syncguard`` script."""
-    sys.exit(run())

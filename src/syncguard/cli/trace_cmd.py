@@ -182,7 +182,7 @@ def team_events(steps: list[Step], i: int) -> list[str]:
         events.append(f"confirmed +{', '.join(new)}")
     planner = rec["planner"]
     if planner["called"] and not planner["plan_found"]:
-        events.append(f"no plan: {planner['explanation']}")
+        events.append(f"no plan: {planner['explanation'] or 'the planner gave no explanation'}")
     return events
 
 
@@ -259,18 +259,26 @@ def _bad(message: str) -> typer.Exit:
     return typer.Exit(BAD_INPUT)
 
 
+def violation_place(violation: dict[str, Any]) -> str:
+    """``at step 4, agent U``; a violation of no single step (the plan property) is ``at the
+    start``, so that no ``None`` reaches the reader."""
+    step = violation.get("step")
+    where = "at the start" if step is None else f"at step {step}"
+    return where + (f", agent {violation['agent']}" if violation.get("agent") else "")
+
+
 def header_lines(trace: dict[str, Any], trace_file: str) -> list[str]:
     spec = spec_from_data(trace["property"])
     sc = trace["scenario"]
     v = trace["violation"]
     planner = trace["planner"]
-    where = f"step {v['step']}" + (f", agent {v['agent']}" if v.get("agent") else "")
+    where = violation_place(v)
     lines = [
         f"trace {trace_file}: scenario {sc['path']} ({sc['name']}, sha256 {sc['sha256'][:12]}…)",
         f"property: {spec.label()}; verdict: {trace['verdict']['status']} "
         f"(planner {planner['algorithm']}, {planner['objective']}, seed {trace['seed']}, "
         f"horizon {trace['horizon']})",
-        f"violation at {where}: {v['what']}",
+        f"violation {where}: {v['what']}",
     ]
     events = trace["disturbances"]
     if events:
@@ -497,7 +505,7 @@ def replay_command(
         v = trace["violation"]
         out.print(
             f"{trace_file}: confirmed ({len(trace['steps'])} steps replayed against {path}; "
-            f"violation at step {v['step']}: {v['what']})",
+            f"violation {violation_place(v)}: {v['what']})",
             markup=False,
         )
         raise typer.Exit(OK)
