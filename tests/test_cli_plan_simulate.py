@@ -67,7 +67,7 @@ def test_simulate_tells_the_fig2_story(capsys: pytest.CaptureFixture[str], tmp_p
     assert code == 0, err
     assert "task time 5" in out
     assert "step 2, agent A2, intended D1/e4, actual e3/e4" in out
-    assert "step 2, agent A2, n_star 1" in out
+    assert "step 2, agent A2, n* = 1" in out
     assert "  4: G A1 A2" in out and "  1: G\n" in out
     data = json.loads(record.read_text())
     assert data["outcome"] == {"task_time": 5, "aborted": False, "aborts": []}

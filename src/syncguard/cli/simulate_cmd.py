@@ -130,9 +130,13 @@ def _abort_line(row: dict[str, object]) -> str:
     return f"step {row['step']}, {who}: {row['reason']}"
 
 
+LABELS = {"n_star": "n* ="}
+"""How a JSON key of the summary reads in the text (the others read as they are)."""
+
+
 def _row_line(row: dict[str, object]) -> str:
     """``step 2, agent A2, intended D1/e4, actual e3/e4``; a missing value reads ``none``."""
-    return ", ".join(f"{k} {'none' if v is None else v}" for k, v in row.items())
+    return ", ".join(f"{LABELS.get(k, k)} {'none' if v is None else v}" for k, v in row.items())
 
 
 def print_summary(name: str, s: dict[str, object]) -> None:
