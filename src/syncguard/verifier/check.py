@@ -19,10 +19,10 @@ from syncguard.model import (
     next_sync_step,
 )
 from syncguard.model.constraints import PlanningProblem
-from syncguard.planner import Infeasible, Solution, solve
+from syncguard.planner import Infeasible, Solution
 from syncguard.scenario import Scenario
 from syncguard.verifier.properties import Judgement, PropertySpec, judge
-from syncguard.verifier.search import BudgetExceeded, CachingPlanner, Coverage, explore
+from syncguard.verifier.search import BudgetExceeded, CachingPlanner, Coverage, explore, solve_once
 from syncguard.verifier.trace import build_trace, mission_for, replay
 
 Status = Literal["holds", "violated", "vacuous", "unknown"]
@@ -200,7 +200,7 @@ def _check_plan(
     common: dict[str, Any],
 ) -> Verdict:
     problem = PlanningProblem.initial(mission)
-    result = solve(problem, seed=mission.planner.seed, timeout_ms=planner.inner.timeout_ms)
+    result = solve_once(problem, seed=mission.planner.seed, timeout_ms=planner.inner.timeout_ms)
     cov = {"method": "symbolic", "complete": True, "solver_calls": result.stats.solver_calls}
     if isinstance(result, Solution):
         return Verdict(

@@ -17,8 +17,32 @@ from dataclasses import dataclass, field
 
 from syncguard.executor import ExecState, Executor
 from syncguard.model import DisturbanceError, DisturbanceEvent, Mission, PlanRequest, PlanResponse
-from syncguard.planner import Infeasible, Solution, SyncPlanner, planning_problem
+from syncguard.model.constraints import PlanningProblem
+from syncguard.planner import Infeasible, Result, Solution, SyncPlanner, planning_problem, solve
 from syncguard.verifier.properties import PENDING, Judgement, PropertySpec, judge
+
+_ANSWERS: dict[tuple[PlanningProblem, int], Solution | Infeasible] = {}
+_ANSWERS_MAX = 50_000
+
+
+def solve_once(problem: PlanningProblem, *, seed: int, timeout_ms: int | None) -> Result:
+    """𝒪's answer to ``problem``, solved once per process.
+
+    𝒪 is a function of its problem (and seed), so the checks of one ``verify`` run — which share
+    a worker process — ask z3 for τ^0 once instead of once per check. Only final answers are
+    kept (an optimal plan, or infeasibility): an answer cut short by a budget depends on the
+    budget, not only on the problem.
+    """
+    key = (problem, seed)
+    found = _ANSWERS.get(key)
+    if found is not None:
+        return found
+    result = solve(problem, seed=seed, timeout_ms=timeout_ms)
+    if isinstance(result, Infeasible) or (isinstance(result, Solution) and result.optimal):
+        if len(_ANSWERS) >= _ANSWERS_MAX:
+            _ANSWERS.clear()
+        _ANSWERS[key] = result
+    return result
 
 
 class CachingPlanner:
@@ -40,8 +64,10 @@ class CachingPlanner:
         if found is not None:
             self.hits += 1
             return found
-        problem, result = self.inner.solve(request)
-        self.inner.calls.clear()  # the cache keeps what matters; don't hold every result twice
+        problem = planning_problem(request)
+        result = solve_once(
+            problem, seed=self.inner.mission.planner.seed, timeout_ms=self.inner.timeout_ms
+        )
         if isinstance(result, Solution):
             response = PlanResponse(result.plan)
         elif isinstance(result, Infeasible):
