@@ -450,14 +450,5 @@ def test_ignoring_the_charging_taper_is_caught() -> None:
     assert continuous.violations(agents, good, traces, p) == []
 
 
-def test_the_missions_checks_give_their_expected_verdicts(tmp_path: Path) -> None:
-    """`verify` on the checked-in mission (its cheap `check:` entries; the expensive ones are
-    recorded in case_studies/README.md): every verdict matches its `expect`, and every
-    counterexample trace replays."""
-    from syncguard.cli.main import run as cli
-
-    assert cli(["verify", str(SCENARIO), "--out-dir", str(tmp_path), "--format", "json"]) == 0
-    traces = sorted(tmp_path.glob("*.trace.json"))
-    assert len(traces) == 2  # the two recoverability bounds
-    for trace in traces:
-        assert cli(["trace", "replay", str(trace), "--scenario", str(SCENARIO)]) == 0
+# `verify` on the checked-in mission (its quick `check:` entries) is the README's main job:
+# tests/test_readme.py runs it, compares its output with the README's and replays its traces.

@@ -7,7 +7,8 @@ near the checkout). A ```` ```text ```` block right after a command block is tha
 stdout and stderr together must equal it, line for line, except that
 
 - a line ``...`` stands for any number of lines (none included), and
-- durations (``0.38 s``) are compared as ``N s``: they are the one thing that varies.
+- durations (``0.38 s``) are compared as ``N s``: they are the one thing that varies; and
+  runs of spaces inside a line as one space (a table's columns widen with its durations).
 
 Install steps are not repeated: ``python3 -m venv .venv && .venv/bin/pip install ... &&`` is
 dropped from a command and the copy's ``.venv`` is the environment running this test. A block is
@@ -35,6 +36,7 @@ FENCE = re.compile(r"^```(\w*)\s*$")
 MARKER = re.compile(r"^<!-- readme-test: (skip: .+|needs dot) -->$")
 INSTALL = re.compile(r"^python3 -m venv \.venv && \.venv/bin/pip install -q -e \S+ && ")
 DURATION = re.compile(r"\b\d+\.\d+ s\b")
+SPACES = re.compile(r"(?<=\S) {2,}")
 IGNORED = {".git", ".venv", ".mypy_cache", ".ruff_cache", ".pytest_cache", ".hypothesis"}
 
 
@@ -53,7 +55,7 @@ def readme_blocks(text: str) -> list[Block]:
     """The ```sh blocks of ``text`` with the ```text block that follows each (only blank lines
     between) and the marker line above each (only blank lines between)."""
     lines = text.splitlines()
-    fences: list[tuple[int, str, str]] = []  # (first line index, language, body)
+    fences: list[tuple[int, int, str, str]] = []  # (opening line, closing line, language, body)
     i = 0
     while i < len(lines):
         m = FENCE.match(lines[i])
@@ -63,20 +65,19 @@ def readme_blocks(text: str) -> list[Block]:
         j = i + 1
         while j < len(lines) and not lines[j].startswith("```"):
             j += 1
-        fences.append((i, m.group(1), "\n".join(lines[i + 1 : j])))
+        fences.append((i, j, m.group(1), "\n".join(lines[i + 1 : j])))
         i = j + 1
     blocks = []
-    for n, (start, lang, body) in enumerate(fences):
+    for n, (start, close, lang, body) in enumerate(fences):
         if lang not in ("sh", "python"):
             continue
         if lang == "python":
             body = f"python - <<'README_PYTHON'\n{body}\nREADME_PYTHON"
         expected = None
-        if n + 1 < len(fences) and fences[n + 1][1] == "text":
-            end = start + body.count("\n") + 2
-            between = lines[end : fences[n + 1][0]]
+        if n + 1 < len(fences) and fences[n + 1][2] == "text":
+            between = lines[close + 1 : fences[n + 1][0]]
             if all(not s.strip() for s in between):
-                expected = fences[n + 1][2]
+                expected = fences[n + 1][3]
         above = start - 1
         while above >= 0 and not lines[above].strip():
             above -= 1
@@ -85,10 +86,16 @@ def readme_blocks(text: str) -> list[Block]:
     return blocks
 
 
+def normal(line: str) -> str:
+    """A line with its durations as ``N s`` and runs of spaces as one (a table's columns widen
+    with its longest duration)."""
+    return SPACES.sub(" ", DURATION.sub("N s", line)).rstrip()
+
+
 def matches(expected: str, actual: str) -> bool:
     """Whether ``actual`` is ``expected`` with each ``...`` line standing for any lines."""
-    want = [DURATION.sub("N s", s.rstrip()) for s in expected.splitlines()]
-    got = [DURATION.sub("N s", s.rstrip()) for s in actual.rstrip("\n").splitlines()]
+    want = [normal(s) for s in expected.splitlines()]
+    got = [normal(s) for s in actual.rstrip("\n").splitlines()]
     pattern = "".join(r"(?:[^\n]*\n)*?" if w == "..." else re.escape(w) + r"\n" for w in want)
     return re.fullmatch(pattern, "\n".join(got) + "\n") is not None
 
@@ -122,6 +129,8 @@ def test_the_readme_has_blocks_with_outputs() -> None:
 
 def test_matching_rules() -> None:
     assert matches("a\n...\nd 1.00 s", "a\nb\nc\nd 12.34 s\n")
+    assert matches("x    1.00 s", "x  123.45 s")
+    assert not matches("  x", "x")
     assert matches("a\n...\nb", "a\nb")
     assert not matches("a\nb", "a\nc")
     assert not matches("a", "a\nextra")
@@ -141,6 +150,7 @@ def test_readme_block(block: Block, copy: Path) -> None:
         "NO_COLOR": "1",
         "TERM": "dumb",
     }
+    before = traces_in(copy)
     # a block whose output is shown may end in a failure on purpose (a bad file, a violation):
     # its output says so; any other block must succeed command by command
     flags = ["-o", "pipefail"] if block.expected is not None else ["-e", "-o", "pipefail"]
@@ -155,12 +165,36 @@ def test_readme_block(block: Block, copy: Path) -> None:
         check=False,
     )
     where = f"README.md:{block.line}"
+    if "syncguard verify" in script:
+        replay_new_traces(copy, before, env, where)
     if block.expected is None:
         assert done.returncode == 0, f"{where} exited {done.returncode}:\n{done.stdout}"
         return
     assert matches(block.expected, done.stdout), (
         f"{where}: the README shows\n{block.expected}\n\nbut the commands print\n{done.stdout}"
     )
+
+
+def traces_in(copy: Path) -> dict[Path, int]:
+    """The traces in the copy's default ``--out-dir``, with their modification times."""
+    return {p: p.stat().st_mtime_ns for p in (copy / "syncguard-traces").glob("*.trace.json")}
+
+
+def replay_new_traces(copy: Path, before: dict[Path, int], env: dict[str, str], where: str) -> None:
+    """Every trace a README ``verify`` wrote (new or rewritten) is confirmed by ``trace replay``,
+    as the README says a counterexample is."""
+    for trace, mtime in sorted(traces_in(copy).items()):
+        if before.get(trace) == mtime:
+            continue
+        done = subprocess.run(
+            ["syncguard", "trace", "replay", str(trace.relative_to(copy))],
+            cwd=copy,
+            env=env,
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        assert done.returncode == 0, f"{where}: {trace.name} not confirmed:\n{done.stdout}"
 
 
 def test_the_package_docstring_example_runs(capsys: pytest.CaptureFixture[str]) -> None:
