@@ -37,7 +37,15 @@ MARKER = re.compile(r"^<!-- readme-test: (skip: .+|needs dot) -->$")
 INSTALL = re.compile(r"^python3 -m venv \.venv && \.venv/bin/pip install -q -e \S+ && ")
 DURATION = re.compile(r"\b\d+\.\d+ s\b")
 SPACES = re.compile(r"(?<=\S) {2,}")
-IGNORED = {".git", ".venv", ".mypy_cache", ".ruff_cache", ".pytest_cache", ".hypothesis"}
+IGNORED = {
+    ".git",
+    ".venv",
+    ".venv-z3-oldest",
+    ".mypy_cache",
+    ".ruff_cache",
+    ".pytest_cache",
+    ".hypothesis",
+}
 
 
 @dataclass(frozen=True)
