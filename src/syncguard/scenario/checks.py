@@ -7,12 +7,15 @@ reported), so every remaining problem of a file is found in one pass.
 
 from __future__ import annotations
 
-import difflib
-from collections.abc import Iterable
+import re
 from typing import Any, TypeGuard
 
 from syncguard.model.exceptions import Problem
+from syncguard.scenario.suggest import Budget, Suggester
 from syncguard.scenario.yaml_nodes import LocatedDocument, Path, format_path
+
+GRID_NAME = re.compile(r"(-?\d+),(-?\d+)")
+"""A node name of the grid shorthand's form, ``"x,y"``."""
 
 MAX_GRID_NODES = 250_000
 """Largest grid accepted (width × height); bigger ones are almost surely typos."""
@@ -25,9 +28,12 @@ def is_int(value: object) -> TypeGuard[int]:
     return isinstance(value, int) and not isinstance(value, bool)
 
 
-def _suggest(name: str, known: Iterable[str]) -> str:
-    close = difflib.get_close_matches(name, list(known), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
+def _grid_order(width: int) -> Any:
+    def order(name: str) -> int:
+        x, y = name.split(",")
+        return int(y) * width + int(x)
+
+    return order
 
 
 class SemanticChecker:
@@ -47,14 +53,21 @@ class SemanticChecker:
         self.doc = doc
         self.filename = filename
         self.bad = bad
+        # every prefix of a bad path, so that ok() needs no scan of `bad`
+        self._bad_prefixes = {b[:n] for b in bad for n in range(len(b) + 1)}
         self.problems: list[Problem] = []
         self.horizon: int | None = None
         self.node_names: set[str] | None = None
+        self.grid: tuple[int, int] | None = None
         self.regions: dict[str, set[str]] = {}
         self.region_names: set[str] | None = None
+        self.region_order: list[str] = []
         self.agent_names: list[str] = []
+        self.agent_set: set[str] = set()
         self.agent_nodes: dict[str, set[str] | None] = {}
         self.agent_energy: dict[str, bool] = {}
+        self.budget = Budget()
+        self._suggesters: dict[str, Suggester] = {}
 
     # -- helpers --------------------------------------------------------------------------
     def get(self, path: Path) -> Any:
@@ -72,8 +85,34 @@ class SemanticChecker:
 
     def ok(self, path: Path) -> bool:
         """Whether shape validation found nothing wrong at, above or below ``path``."""
-        n = len(path)
-        return not any(b[:n] == path or path[: len(b)] == b for b in self.bad)
+        if path in self._bad_prefixes:
+            return False
+        return not any(path[:n] in self.bad for n in range(len(path)))
+
+    def suggester(self, what: str) -> Suggester:
+        """The (cached) suggester for node, region, agent or site names."""
+        found = self._suggesters.get(what)
+        if found is not None:
+            return found
+        if what == "node" and self.grid is not None:
+            width, height = self.grid
+            names = [f"{x},{y}" for y in range(height) for x in range(width)]
+            found = Suggester(
+                names,
+                contains=(self.node_names or set()).__contains__,
+                order=_grid_order(width),
+                alphabet="0123456789,",
+                budget=self.budget,
+            )
+        elif what == "node":
+            names = [k for k in self.get(("graph", "nodes")) if isinstance(k, str)]
+            found = Suggester(names, budget=self.budget)
+        elif what == "region":
+            found = Suggester(self.region_order, budget=self.budget)
+        else:
+            found = Suggester(self.agent_names, budget=self.budget)
+        self._suggesters[what] = found
+        return found
 
     def error(self, path: Path, message: str, *, at_key: bool = False) -> None:
         line, col = self.doc.key_position(path) if at_key else self.doc.value_position(path)
@@ -83,23 +122,41 @@ class SemanticChecker:
         """Report an unknown node; return whether the name is known (or cannot be checked)."""
         if self.node_names is None or not isinstance(name, str) or name in self.node_names:
             return True
-        self.error(path, f"unknown node {name!r}{_suggest(name, self.node_names)}")
+        close = self.suggester("node").nearest(name)
+        if self.grid is not None:
+            width, height = self.grid
+            coordinates = GRID_NAME.fullmatch(name)
+            if coordinates is not None:
+                # a well-formed "x,y" outside the grid: not whichever name is one character
+                # away; with one coordinate off the grid, the node at the edge beside it
+                x, y = int(coordinates[1]), int(coordinates[2])
+                inside = (0 <= x < width, 0 <= y < height)
+                close = None
+                if inside.count(False) == 1:
+                    close = f"{min(max(x, 0), width - 1)},{min(max(y, 0), height - 1)}"
+        hints = [f"did you mean {close!r}?"] if close is not None else []
+        if self.grid is not None:
+            hints.append(f"the grid has x in 0..{width - 1} and y in 0..{height - 1}")
+        hint = f" ({' '.join(hints)})" if hints else ""
+        self.error(path, f"unknown node {name!r}{hint}")
         return False
 
     def region_ref(self, path: Path, name: Any) -> bool:
         if self.region_names is None or not isinstance(name, str) or name in self.region_names:
             return True
-        known = sorted(self.region_names)
-        hint = _suggest(name, known) or (
-            f" (regions: {', '.join(known)})" if known else " (graph.regions defines none)"
+        known = self.region_order
+        shown = ", ".join(known[:20]) + (f", ... ({len(known)} in all)" if len(known) > 20 else "")
+        hint = self.suggester("region").did_you_mean(name) or (
+            f" (regions: {shown})" if known else " (graph.regions defines none)"
         )
         self.error(path, f"unknown region {name!r}{hint}")
         return False
 
     def agent_ref(self, path: Path, name: Any, *, at_key: bool = False) -> bool:
-        if not isinstance(name, str) or not self.agent_names or name in self.agent_names:
+        if not isinstance(name, str) or not self.agent_names or name in self.agent_set:
             return True
-        self.error(path, f"unknown agent {name!r}{_suggest(name, self.agent_names)}", at_key=at_key)
+        hint = self.suggester("agent").did_you_mean(name)
+        self.error(path, f"unknown agent {name!r}{hint}", at_key=at_key)
         return False
 
     def step_in(self, path: Path, step: Any, low: int, note: str = "") -> bool:
@@ -158,6 +215,7 @@ class SemanticChecker:
                         )
                     else:
                         self.node_names = {f"{x},{y}" for y in range(height) for x in range(width)}
+                        self.grid = (width, height)
         elif isinstance(nodes, dict):
             self.node_names = {k for k in nodes if isinstance(k, str)}
             if not nodes:
@@ -175,7 +233,8 @@ class SemanticChecker:
                     )
         regions = graph.get("regions")
         if isinstance(regions, dict):
-            self.region_names = {k for k in regions if isinstance(k, str)}
+            self.region_order = [k for k in regions if isinstance(k, str)]
+            self.region_names = set(self.region_order)
             for name, members in regions.items():
                 if not isinstance(name, str) or not isinstance(members, list):
                     continue
@@ -190,11 +249,12 @@ class SemanticChecker:
         if not isinstance(agents, dict):
             return
         self.agent_names = [k for k in agents if isinstance(k, str)]
+        self.agent_set = set(self.agent_names)
         for name, spec in agents.items():
             if not isinstance(name, str) or not isinstance(spec, dict):
                 continue
             path: Path = ("agents", name)
-            allowed = set(self.node_names) if self.node_names is not None else None
+            allowed = self.node_names  # shared, never modified
             region = spec.get("nodes")
             if isinstance(region, str) and self.region_ref((*path, "nodes"), region):
                 allowed = self.regions.get(region)
@@ -321,7 +381,10 @@ class SemanticChecker:
                 if not isinstance(site_id, str):
                     continue
                 if site_id not in ids:
-                    self.error(rpath, f"unknown site id {site_id!r}{_suggest(site_id, ids)}")
+                    sites = self._suggesters.get("site")
+                    if sites is None:
+                        sites = self._suggesters["site"] = Suggester(list(ids), budget=self.budget)
+                    self.error(rpath, f"unknown site id {site_id!r}{sites.did_you_mean(site_id)}")
                 elif ids[site_id][0] > step:
                     self.error(rpath, f"site {site_id!r} is only added at step {ids[site_id][0]}")
                 elif site_id in removed:
@@ -337,6 +400,7 @@ class SemanticChecker:
             return
         env = dist.get("envelope")
         env_agents: list[str] | None = None
+        env_set: set[str] | None = None
         window: tuple[int, int] | None = None
         env_loss: int | None = None
         max_events: int | None = None
@@ -345,6 +409,7 @@ class SemanticChecker:
             agents = env.get("agents")
             if isinstance(agents, list) and self.ok((*epath, "agents")):
                 env_agents = [a for a in agents if isinstance(a, str)]
+                env_set = set(env_agents)
                 seen: set[str] = set()
                 for j, name in enumerate(env_agents):
                     if name in seen:
@@ -388,7 +453,7 @@ class SemanticChecker:
             to: Any = event.get("to")
             loss: Any = event.get("energy_loss", 0)
             known_agent = isinstance(agent, str) and self.agent_ref((*path, "agent"), agent)
-            if known_agent and env_agents is not None and agent not in env_agents:
+            if known_agent and env_set is not None and agent not in env_set:
                 self.error(
                     (*path, "agent"),
                     f"agent {agent!r} is not among the envelope's agents {env_agents}",

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import difflib
 import types
 from collections.abc import Iterable, Sequence
 from typing import Annotated, Any, Union, get_args, get_origin
@@ -11,6 +10,7 @@ from pydantic import BaseModel
 from pydantic_core import ErrorDetails
 
 from syncguard.model.exceptions import Problem
+from syncguard.scenario.suggest import nearest
 from syncguard.scenario.yaml_nodes import LocatedDocument, Path, format_path
 
 
@@ -122,9 +122,9 @@ def unknown_key_message(root: type[BaseModel], path: Path) -> str:
     message = f"unknown key {str(key)!r}"
     allowed = _allowed_keys(root, path[:-1])
     if allowed:
-        close = difflib.get_close_matches(str(key), allowed, n=1)
-        if close:
-            message += f" (did you mean {close[0]!r}?)"
+        close = nearest(str(key), allowed)
+        if close is not None:
+            message += f" (did you mean {close!r}?)"
         else:
             message += f" (allowed: {', '.join(allowed)})"
     return message

@@ -22,6 +22,21 @@ from syncguard.scenario.yaml_nodes import LocatedDocument, compose_located
 
 _VERSION = re.compile(r"^syncguard/(\d+)$")
 
+MAX_FILE_BYTES = 8 * 1024 * 1024
+"""Largest scenario file read (8 MiB), checked before anything is parsed."""
+
+MAX_PROBLEMS = 1000
+"""Most problems reported for one file; one more line says how many were left out."""
+
+
+def _too_big(filename: str, size: int | None) -> ScenarioError:
+    limit = f"the limit of {MAX_FILE_BYTES // (1024 * 1024)} MiB"
+    if size is None:
+        message = f"file is larger than {limit}"
+    else:
+        message = f"file is {size} bytes, larger than {limit}"
+    return ScenarioError([Problem(filename, 0, 0, "", message)])
+
 
 def _check_format(doc: LocatedDocument, filename: str) -> tuple[list[Problem], bool]:
     """Problems with the ``format`` key, and whether reading may go on."""
@@ -44,14 +59,20 @@ def _check_format(doc: LocatedDocument, filename: str) -> tuple[list[Problem], b
 
 
 def _sorted(problems: list[Problem]) -> list[Problem]:
-    unique = list(dict.fromkeys(problems))
-    return sorted(unique, key=lambda p: (p.line, p.column))
+    """Unique problems by position; past :data:`MAX_PROBLEMS`, a count of the rest."""
+    unique = sorted(dict.fromkeys(problems), key=lambda p: (p.line, p.column))
+    if len(unique) <= MAX_PROBLEMS:
+        return unique
+    rest = len(unique) - MAX_PROBLEMS
+    first = unique[0].file
+    note = f"{rest} more problem(s) not shown (only the first {MAX_PROBLEMS} are reported)"
+    return [*unique[:MAX_PROBLEMS], Problem(first, 0, 0, "", note)]
 
 
 def _parse(text: str, filename: str, sha256: str) -> Scenario:
     doc, problems = compose_located(text, filename)
     if doc is None:
-        raise ScenarioError(problems)
+        raise ScenarioError(_sorted(problems))
     if not isinstance(doc.data, dict):
         line, col = doc.value_position(())
         problems.append(
@@ -63,7 +84,7 @@ def _parse(text: str, filename: str, sha256: str) -> Scenario:
                 f"the top level must be a mapping of scenario keys, not {describe(doc.data)}",
             )
         )
-        raise ScenarioError(problems)
+        raise ScenarioError(_sorted(problems))
     format_problems, go_on = _check_format(doc, filename)
     problems.extend(format_problems)
     if not go_on:
@@ -115,7 +136,14 @@ def parse_scenario(text: str, filename: str = "<string>") -> Scenario:
         With every located problem found (syntax, unknown or duplicate keys, types, ranges,
         dangling names, disturbances outside the envelope, ...).
     """
-    return _parse(text, filename, hashlib.sha256(text.encode("utf-8")).hexdigest())
+    try:
+        raw = text.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        message = f"not valid Unicode text ({exc.reason} at offset {exc.start})"
+        raise ScenarioError([Problem(filename, 0, 0, "", message)]) from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise _too_big(filename, len(raw))
+    return _parse(text, filename, hashlib.sha256(raw).hexdigest())
 
 
 def load_scenario(path: str | os.PathLike[str]) -> Scenario:
@@ -134,13 +162,21 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     Raises
     ------
     syncguard.model.ScenarioError
-        As :func:`parse_scenario`; a file that cannot be read or is not UTF-8 gives one
-        problem at line 0.
+        As :func:`parse_scenario`; a file that cannot be read, is larger than
+        :data:`MAX_FILE_BYTES` or is not UTF-8 gives one problem at line 0.
     """
     filename = os.fspath(path)
     try:
         with open(filename, "rb") as handle:
-            raw = handle.read()
+            try:
+                size: int | None = os.fstat(handle.fileno()).st_size
+            except OSError:  # pragma: no cover - fstat of an open file does not fail
+                size = None
+            if size is not None and size > MAX_FILE_BYTES:
+                raise _too_big(filename, size)
+            raw = handle.read(MAX_FILE_BYTES + 1)  # a pipe or device has no size to check
+        if len(raw) > MAX_FILE_BYTES:
+            raise _too_big(filename, None)
     except FileNotFoundError:
         raise ScenarioError([Problem(filename, 0, 0, "", "no such file")]) from None
     except IsADirectoryError:
