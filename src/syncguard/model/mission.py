@@ -110,7 +110,7 @@ class Mission:
     ) -> None:
         if site.id in added:
             raise ModelError(f"task site id {site.id!r} is used twice")
-        unknown = sorted(site.nodes - set(self.graph.nodes))
+        unknown = sorted(n for n in site.nodes if n not in self.graph)  # O(sites), not O(nodes)
         if unknown:
             raise ModelError(f"task site {site.id}: unknown nodes {unknown}")
         added[site.id] = step
