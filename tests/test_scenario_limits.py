@@ -344,3 +344,18 @@ def test_named_node_region_agent_and_key_suggestions() -> None:
     assert any("unknown region 'bsae' (did you mean 'base'?)" in p for p in found)
     assert any("unknown agent 'U2' (did you mean 'U1'?)" in p for p in found)
     assert any("unknown key 'capcity' (did you mean 'capacity'?)" in p for p in found)
+
+
+def test_a_horizon_beyond_the_limit_is_refused_at_once(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """A horizon of 10^12 used to pass validate and keep `plan` busy for hours."""
+    path = tmp_path / "h.yaml"
+    path.write_text(
+        "format: syncguard/1\nname: h\nhorizon: 1000000000000\n"
+        "graph: {grid: {width: 2, height: 1}}\nagents: {A: {kind: a, start: '0,0'}}\n",
+        encoding="utf-8",
+    )
+    code, _, err = validate(capsys, path)
+    assert code == 2
+    assert err.strip() == f"{path}:3:10: horizon: must be <= 10000, not 1000000000000"

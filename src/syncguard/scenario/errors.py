@@ -151,6 +151,8 @@ def _message(root: type[BaseModel], error: ErrorDetails, path: Path, on_key: boo
         return f"must be >= {ctx.get('ge')}, not {value!r}"
     if kind == "greater_than":
         return f"must be > {ctx.get('gt')}, not {value!r}"
+    if kind == "less_than_equal":
+        return f"must be <= {ctx.get('le')}, not {value!r}"
     if kind == "literal_error":
         expected = str(ctx.get("expected", "")).replace("'", "").replace(" or ", ", ")
         return f"must be one of {expected}, not {describe(value)}"

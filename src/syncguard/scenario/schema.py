@@ -18,6 +18,11 @@ Name = Annotated[str, Field(min_length=1)]
 NonNegInt = Annotated[int, Field(ge=0)]
 PosInt = Annotated[int, Field(ge=1)]
 
+MAX_HORIZON = 10_000
+"""The largest horizon a scenario may have: a plan holds H + 1 joint states and the planner
+unrolls all of them, so a larger H is a mistake rather than a mission (and would keep every
+command busy for hours before it could say so)."""
+
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
@@ -195,7 +200,9 @@ class ScenarioSpec(_Strict):
 
     format: Literal["syncguard/1"] = Field(description="Format version; must be syncguard/1.")
     name: Name = Field(description="Scenario name.")
-    horizon: PosInt = Field(description="Horizon H >= 1; steps run 0..H.")
+    horizon: int = Field(
+        ge=1, le=MAX_HORIZON, description=f"Horizon 1 <= H <= {MAX_HORIZON}; steps run 0..H."
+    )
     graph: GraphSpec
     agents: Annotated[dict[Name, AgentSpec], Field(min_length=1)] = Field(
         description="Agent name -> agent; the order is the order of every joint state."
