@@ -41,6 +41,10 @@ def specs_for(path: str) -> list[PropertySpec]:
     return out
 
 
+def _count(n: int | None) -> str:
+    return "–" if n is None else str(n)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("scenarios", nargs="*", default=DEFAULT)
@@ -59,11 +63,11 @@ def main() -> None:
             v = check(sc, spec, budget_seconds=args.budget)
             dt = time.perf_counter() - t0
             cov = v.coverage
-            runs = cov.get("runs", cov.get("disturbances", "–"))
+            runs = cov.runs if cov.runs is not None else cov.disturbances
             print(
-                f"| {Path(path).name} | {spec.label()} | {v.status} | {runs} | "
-                f"{cov.get('states', '–')} | {cov.get('solver_calls', '–')} | "
-                f"{cov.get('cache_hits', '–')} | {dt:.2f} |",
+                f"| {Path(path).name} | {spec.label()} | {v.status} | {_count(runs)} | "
+                f"{_count(cov.states)} | {_count(cov.solver_calls)} | "
+                f"{_count(cov.cache_hits)} | {dt:.2f} |",
                 flush=True,
             )
 

@@ -25,7 +25,7 @@ def test_ctrl_c_during_the_import_exits_130(
     monkeypatch.delitem(sys.modules, "syncguard.cli.main", raising=False)
     monkeypatch.setattr(builtins, "__import__", interrupted_import)
     with pytest.raises(SystemExit) as exited:
-        syncguard.cli.main()
+        syncguard.cli.entry_point()
     assert exited.value.code == 130
     assert capsys.readouterr().err == "interrupted\n"
 
@@ -35,6 +35,6 @@ def test_the_entry_point_runs_the_command_line(
 ) -> None:
     monkeypatch.setattr(sys, "argv", ["syncguard", "--version"])
     with pytest.raises(SystemExit) as exited:
-        syncguard.cli.main()
+        syncguard.cli.entry_point()
     assert exited.value.code == 0
     assert capsys.readouterr().out.startswith("syncguard ")

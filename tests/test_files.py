@@ -1,4 +1,5 @@
-"""The one atomic writer of the commands (syncguard.cli.files): permissions, failures, Ctrl-C."""
+"""The one atomic writer (syncguard.views.files): permissions, failures, Ctrl-C; and how the
+commands report a file they cannot write (syncguard.cli.common: the message, exit 2)."""
 
 from __future__ import annotations
 
@@ -12,10 +13,11 @@ from pathlib import Path
 import pytest
 import typer
 
-from syncguard.cli import files
-from syncguard.cli.common import write_json
-from syncguard.cli.files import current_umask, write_atomic
+from syncguard.cli.common import check_directory, write_file, write_json
 from syncguard.cli.main import run
+from syncguard.model.exceptions import SyncguardError
+from syncguard.views import files
+from syncguard.views.files import OutputError, current_umask, write_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG2 = ROOT / "case_studies" / "fig2_demo" / "scenario.yaml"
@@ -90,11 +92,11 @@ def test_a_failed_rename_leaves_the_old_file_and_no_temp_file(
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(files.os, "replace", fail)
-    with pytest.raises(typer.Exit) as info:
+    with pytest.raises(OutputError) as info:
         write_atomic(target, "new", what="trace")
-    assert info.value.exit_code == 2
-    err = capsys.readouterr().err
-    assert f"{target}: cannot write the trace: No space left on device" in err
+    assert str(info.value) == f"{target}: cannot write the trace: No space left on device"
+    assert isinstance(info.value, SyncguardError) and isinstance(info.value, OSError)
+    assert capsys.readouterr().err == ""  # the writer prints nothing: the command does
     assert target.read_text("utf-8") == "old"
     assert names(tmp_path) == ["trace.json"]
 
@@ -106,9 +108,8 @@ def test_a_failed_write_leaves_no_temp_file(
         raise PermissionError(1, "Operation not permitted")
 
     monkeypatch.setattr(files.os, "fchmod", fail)
-    with pytest.raises(typer.Exit):
+    with pytest.raises(OutputError, match="cannot write the CSV: Operation not permitted"):
         write_atomic(tmp_path / "x.csv", "a,b\n", what="CSV")
-    assert "cannot write the CSV: Operation not permitted" in capsys.readouterr().err
     assert names(tmp_path) == []
 
 
@@ -128,25 +129,44 @@ def test_ctrl_c_leaves_the_old_file_and_no_temp_file(
     assert names(tmp_path) == ["run.json"]
 
 
-def test_a_missing_directory_is_bad_input(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_a_missing_directory_is_an_output_error(tmp_path: Path) -> None:
     target = tmp_path / "no" / "such" / "x.json"
-    with pytest.raises(typer.Exit) as info:
+    with pytest.raises(OutputError) as info:
         write_atomic(target, "{}", what="test file")
-    assert info.value.exit_code == 2
-    assert f"{target}: directory {target.parent} does not exist" in capsys.readouterr().err
+    assert str(info.value) == f"{target}: directory {target.parent} does not exist"
+    with pytest.raises(OutputError, match="does not exist"):
+        files.check_directory(target)
+    files.check_directory(tmp_path / "x.json")
     assert names(tmp_path) == []
 
 
-def test_a_directory_in_the_way_is_bad_input(
+def test_a_directory_in_the_way_is_an_output_error(tmp_path: Path) -> None:
+    (tmp_path / "x.json").mkdir()
+    with pytest.raises(OutputError, match="cannot write the test file"):
+        write_atomic(tmp_path / "x.json", "{}", what="test file")
+    assert names(tmp_path) == ["x.json"]
+
+
+def test_the_commands_print_the_message_and_exit_2(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    (tmp_path / "x.json").mkdir()
-    with pytest.raises(typer.Exit):
-        write_atomic(tmp_path / "x.json", "{}", what="test file")
-    assert "cannot write the test file" in capsys.readouterr().err
-    assert names(tmp_path) == ["x.json"]
+    """syncguard.cli.common maps an OutputError to its message on stderr and exit code 2."""
+    target = tmp_path / "no" / "x.json"
+    for call in (
+        lambda: write_file(target, "{}", what="test file"),
+        lambda: write_json(str(target), {}),
+        lambda: check_directory(target),
+    ):
+        with pytest.raises(typer.Exit) as info:
+            call()
+        assert info.value.exit_code == 2
+        assert capsys.readouterr().err == f"{target}: directory {target.parent} does not exist\n"
+    (tmp_path / "d.json").mkdir()
+    with pytest.raises(typer.Exit) as info:
+        write_file(tmp_path / "d.json", "{}", what="trace")
+    assert info.value.exit_code == 2
+    assert f"{tmp_path / 'd.json'}: cannot write the trace: " in capsys.readouterr().err
+    assert names(tmp_path) == ["d.json"]
 
 
 def test_write_json_is_a_thin_wrapper(tmp_path: Path) -> None:

@@ -14,19 +14,13 @@ from typing import Any
 import graphviz
 import pytest
 
-from syncguard.cli import graphs
-from syncguard.cli.graphs import (
-    GraphvizNotFound,
-    RenderError,
-    plan_versions,
-    render_plan_versions,
-    render_scenario,
-    scenario_dot,
-)
 from syncguard.cli.main import run
 from syncguard.model import Agent, Graph, Mission
 from syncguard.model.exceptions import SyncguardError
 from syncguard.scenario import load_scenario
+from syncguard.views.dot import GraphvizNotFound, RenderError
+from syncguard.views.plan_versions import VIOLATION, plan_versions, render_plan_versions
+from syncguard.views.scenario_map import render_scenario, scenario_dot
 
 ROOT = Path(__file__).resolve().parent.parent
 TRACES = sorted(ROOT.glob("case_studies/*/traces/*.trace.json"))
@@ -150,7 +144,7 @@ def test_plan_versions_dot_source(tmp_path: Path) -> None:
     assert edges == expected
     # the recovery and the violation at step 2
     a2_2 = next(line for line in src.splitlines() if line.startswith("  A2_2 ["))
-    assert "n*=4" in a2_2 and graphs.VIOLATION in a2_2 and 'penwidth="3"' in a2_2
+    assert "n*=4" in a2_2 and VIOLATION in a2_2 and 'penwidth="3"' in a2_2
     assert '"2 ✗"' in src
     # one rank per step, rows kept in order
     assert "{ rank=same; step_2; P_2; A0_2; A1_2; A2_2; }" in src

@@ -25,7 +25,7 @@ from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, OK, UNKNOWN, VIOLATED
 from syncguard.cli.verify_cmd import exit_code, file_labels
 from syncguard.model.exceptions import Problem
 from syncguard.scenario import load_scenario
-from syncguard.verifier import PropertySpec, Verdict, check, trace_schema
+from syncguard.verifier import PropertyName, PropertySpec, Status, Verdict, check, trace_schema
 from syncguard.verifier.isolate import CheckFailure, Task, budget_verdict
 from syncguard.verifier.report import (
     CheckResult,
@@ -35,6 +35,7 @@ from syncguard.verifier.report import (
     junit_report,
     sarif_report,
 )
+from syncguard.verifier.verdict import Bound, CheckContext, Coverage, Location, Provenance
 
 DATA = Path(__file__).parent / "data"
 EXAMPLES = DATA / "examples"
@@ -133,25 +134,22 @@ def test_broken_traces_do_not_validate(traces: list[dict[str, Any]], edit: str) 
 # -- results to report ---------------------------------------------------------------------------
 
 
-def _verdict(status: str, spec: PropertySpec, expect: str | None, line: int = 3) -> Verdict:
-    return Verdict(
-        status=status,  # type: ignore[arg-type]
-        spec=spec,
+def _verdict(status: Status, spec: PropertySpec, expect: Status | None, line: int = 3) -> Verdict:
+    context = CheckContext(
         scenario="cases/a.yaml",
-        sha256="0" * 64,
+        spec=spec,
         mission="mission-a",
-        bound={"horizon": 4, "envelope": None},
-        coverage={"method": "explicit", "complete": True},
-        reason=f"because {status}",
+        bound=Bound(horizon=4, envelope=None),
+        provenance=Provenance("syncguard 0.1.0", "4.15.4", "0" * 64, 0, "alg3"),
         expect=expect,
-        line=line,
-        column=5,
-        seconds=0.25,
+        location=Location(line, 5),
     )
+    coverage = Coverage("explicit", complete=True)
+    return Verdict(context, status, f"because {status}", coverage, seconds=0.25)
 
 
 def _result(
-    status: str, expect: str | None, name: str = "plan", trace: str | None = None
+    status: Status, expect: Status | None, name: PropertyName = "plan", trace: str | None = None
 ) -> CheckResult:
     spec = PropertySpec(name)
     return CheckResult(
@@ -222,7 +220,7 @@ def test_json_report_is_verdict_data_plus_the_trace() -> None:
     files = _files(_result("violated", None, trace="out/a.0.plan.trace.json"), _error())
     data = json_report(files)
     assert data[0] == {
-        **_verdict("violated", PropertySpec("plan"), None).data(),
+        **_verdict("violated", PropertySpec("plan"), None).to_data(),
         "trace": "out/a.0.plan.trace.json",
     }
     assert data[1]["status"] == "error" and "boom" in data[1]["reason"]
@@ -374,4 +372,4 @@ def test_budget_verdict_is_unknown_with_the_budget_in_the_reason() -> None:
     task = Task(sc.path, sc.sha256, PropertySpec("sync", "U"), 1.5)
     v = budget_verdict(sc, task, 2.0)
     assert v.status == "unknown" and v.reason == "budget of 1.5 s exhausted"
-    assert v.coverage["complete"] is False
+    assert v.coverage == Coverage("explicit", complete=False)

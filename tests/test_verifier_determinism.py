@@ -1,6 +1,6 @@
 """Verdicts and traces are deterministic (docs/design.md §4, §7): the same scenario checked twice
 gives
-equal ``Verdict.data()`` and equal traces, and so does a fresh interpreter with another
+equal ``Verdict.to_data()`` and equal traces, and so does a fresh interpreter with another
 ``PYTHONHASHSEED`` — byte for byte."""
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from syncguard.scenario import load_scenario
 from syncguard.verifier import PropertySpec, check
 spec = PropertySpec(**json.loads(sys.argv[2]))
 v = check(load_scenario(sys.argv[1]), spec)
-print(json.dumps({"data": v.data(), "trace": v.trace}, sort_keys=True))
+print(json.dumps({"data": v.to_data(), "trace": v.trace}, sort_keys=True))
 """
 
 
@@ -50,17 +50,17 @@ def _spec_args(spec: PropertySpec) -> str:
 
 def _bytes(path: Path, spec: PropertySpec) -> str:
     v = check(load_scenario(path), spec)
-    return json.dumps({"data": v.data(), "trace": v.trace}, sort_keys=True)
+    return json.dumps({"data": v.to_data(), "trace": v.trace}, sort_keys=True)
 
 
 @pytest.mark.parametrize("name,spec", CASES, ids=[f"{n}-{s.label()}" for n, s in CASES])
 def test_twice_in_process(name: str, spec: PropertySpec) -> None:
     scenario = load_scenario(DATA / name)
     a, b = check(scenario, spec), check(scenario, spec)
-    assert a.data() == b.data()
+    assert a.to_data() == b.to_data()
     assert a.trace == b.trace
     assert a.profile == b.profile
-    assert json.dumps(a.data()) == json.dumps(b.data())
+    assert json.dumps(a.to_data()) == json.dumps(b.to_data())
 
 
 @pytest.mark.parametrize("name,spec", CASES[:2], ids=[f"{n}-{s.label()}" for n, s in CASES[:2]])

@@ -10,7 +10,7 @@ from typing import Any
 import pytest
 
 from syncguard.cli.main import run
-from syncguard.cli.viewer import script_json
+from syncguard.views.viewer import script_json
 
 ROOT = Path(__file__).resolve().parent.parent
 FIG2 = ROOT / "case_studies" / "fig2_demo"
@@ -225,7 +225,7 @@ def test_write_is_atomic(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A failure while writing leaves the old file as it was and no temporary file."""
-    from syncguard.cli import files
+    from syncguard.views import files
 
     out = tmp_path / "v.html"
     out.write_text("old", "utf-8")

@@ -22,12 +22,12 @@ import json
 import sys
 from pathlib import Path
 
-from syncguard.cli.plots import plan_snapshots, sweep_plot
 from syncguard.executor import Run, fixed, run_with
 from syncguard.model import Mission, next_sync_step
 from syncguard.scenario import load_scenario
 from syncguard.verifier.search import CachingPlanner
 from syncguard.verifier.sweep import COLUMNS, sweep
+from syncguard.views.plots import plan_snapshots, sweep_plot
 
 HERE = Path(__file__).parent
 SCENARIO = HERE / "scenario.yaml"

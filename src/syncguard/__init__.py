@@ -30,7 +30,6 @@ in ``syncguard.model.exceptions``. The design and the readings taken are in the 
 from syncguard.model.exceptions import DisturbanceError as DisturbanceError
 from syncguard.model.exceptions import InternalError as InternalError
 from syncguard.model.exceptions import ModelError as ModelError
-from syncguard.model.exceptions import NoPlanError as NoPlanError
 from syncguard.model.exceptions import PlanError as PlanError
 from syncguard.model.exceptions import ScenarioError as ScenarioError
 from syncguard.model.exceptions import SyncguardError as SyncguardError

@@ -1,6 +1,6 @@
 """``python -m syncguard``: the ``syncguard`` command."""
 
-from syncguard.cli import main
+from syncguard.cli import entry_point
 
 if __name__ == "__main__":
-    main()
+    entry_point()

@@ -30,6 +30,7 @@ from syncguard.cli import (
     verify_cmd,
 )
 from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, INTERRUPTED, OK
+from syncguard.views.files import OutputError
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     validate_cmd.register,
@@ -169,6 +170,9 @@ def run(argv: Sequence[str] | None = None) -> int:
         result = command.main(args=args, prog_name="syncguard", standalone_mode=False)
     except typer.Exit as exc:
         return int(exc.exit_code)
+    except OutputError as exc:  # a file that cannot be written, if a command did not say so
+        output.stderr().print(str(exc), markup=False)
+        return BAD_INPUT
     except TyperException as exc:  # usage errors (exit code 2) and other command-line errors
         _show_usage_error(exc)
         return BAD_INPUT

@@ -7,9 +7,9 @@ from typing import Annotated
 import typer
 
 from syncguard.cli import helptext
-from syncguard.cli.common import load_or_exit
+from syncguard.cli.common import load_or_exit, render_or_exit
 from syncguard.cli.exit_codes import OK
-from syncguard.cli.graphs import render_or_exit, render_scenario
+from syncguard.views.scenario_map import render_scenario
 
 EXAMPLE = """\b
 Example:

@@ -8,9 +8,8 @@ from typing import Annotated
 import typer
 
 from syncguard.cli import helptext, output
-from syncguard.cli.common import load_or_exit, write_json
+from syncguard.cli.common import check_directory, load_or_exit, write_json
 from syncguard.cli.exit_codes import BAD_INPUT, OK
-from syncguard.cli.files import check_directory
 from syncguard.executor import Run, fixed, random_level, run_data, run_with
 from syncguard.executor.serialize import outcome_data
 from syncguard.model import DisturbanceError

@@ -11,9 +11,8 @@ from typing import Annotated
 import typer
 
 from syncguard.cli import helptext, output
-from syncguard.cli.common import load_or_exit
+from syncguard.cli.common import check_directory, load_or_exit, write_file
 from syncguard.cli.exit_codes import BAD_INPUT, OK
-from syncguard.cli.files import check_directory, write_atomic
 from syncguard.verifier.sweep import COLUMNS, SweepRow, sweep
 
 
@@ -117,14 +116,14 @@ def sweep_command(
     writer.writerow(COLUMNS)
     for row in rows:
         writer.writerow(row.csv_cells())
-    write_atomic(csv_path, buf.getvalue(), what="CSV")
+    write_file(csv_path, buf.getvalue(), what="CSV")
     if png_path:
-        from syncguard.cli.plots import sweep_plot
+        from syncguard.views.plots import sweep_plot  # matplotlib only for a picture
 
         picture = io.BytesIO()
         title = f"{sc.mission.name}: disturbance vs task time"
         sweep_plot(rows, sc.mission.horizon, title, picture)
-        write_atomic(png_path, picture.getvalue(), what="plot")
+        write_file(png_path, picture.getvalue(), what="plot")
     out = output.stdout()
     out.print(
         f"{scenario}: {len(rows)} runs → {csv_path}" + (f", {png_path}" if png_path else ""),

@@ -20,7 +20,7 @@ from rich.table import Table
 from rich.text import Text
 
 from syncguard.cli import helptext, output
-from syncguard.cli.common import load_or_exit
+from syncguard.cli.common import load_or_exit, render_or_exit, write_file
 from syncguard.cli.exit_codes import BAD_INPUT, OK, VIOLATED
 from syncguard.model.exceptions import SyncguardError
 from syncguard.verifier import replay, trace_schema
@@ -568,7 +568,7 @@ def render_command(
     Exit status: 0, or 2 for bad input (an invalid trace, an unknown suffix, a missing output
     directory).
     """
-    from syncguard.cli import viewer
+    from syncguard.views import viewer
 
     suffix = Path(out_file).suffix.lower()
     if suffix not in RENDER_SUFFIXES:
@@ -586,9 +586,9 @@ def render_command(
     else:
         data = validate_trace(trace_file, data)
     if suffix != ".html":
-        from syncguard.cli import graphs  # graphviz is imported only for graph outputs
+        from syncguard.views.plan_versions import render_plan_versions
 
-        graphs.render_or_exit(graphs.render_plan_versions, data, out_file)
+        render_or_exit(render_plan_versions, data, out_file)
         raise typer.Exit(OK)
     warnings: list[str] = []
     mission = None
@@ -613,9 +613,10 @@ def render_command(
         data, mission, source=Path(trace_file).name, scenario_path=path, warnings=warnings
     )
     try:
-        viewer.write_atomic(out_file, viewer.render_html(view))
-    except OSError as exc:
+        page = viewer.render_html(view)
+    except OSError as exc:  # the page's assets cannot be read
         raise _bad(f"-o {out_file}: cannot write: {exc.strerror or exc}") from None
+    write_file(out_file, page, what="viewer page")
     err = output.stderr()
     for w in warnings:
         err.print(f"warning: {w}", markup=False)

@@ -33,8 +33,9 @@ from syncguard.cli import helptext, output
 from syncguard.cli.common import write_json
 from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, INTERRUPTED, OK, UNKNOWN, VIOLATED
 from syncguard.model.exceptions import Problem, ScenarioError
+from syncguard.model.properties import is_property_name
 from syncguard.scenario import CheckSpec, Scenario, load_scenario
-from syncguard.verifier import PROPERTIES, PropertySpec
+from syncguard.verifier import PROPERTIES, PropertySpec, Status
 from syncguard.verifier.isolate import CheckFailure, IsolatedChecker, Task
 from syncguard.verifier.report import (
     CheckResult,
@@ -43,6 +44,7 @@ from syncguard.verifier.report import (
     junit_report,
     sarif_report,
 )
+from syncguard.verifier.verdict import is_status
 
 NEEDS_AGENT = ("sync", "satisfaction")
 NO_AGENT = ("plan", "theorem1", "theorem2")
@@ -64,13 +66,14 @@ class Job:
     file: int
     index: int
     spec: PropertySpec
-    expect: str | None
+    expect: Status | None
     line: int
     column: int
 
 
 def spec_of(entry: CheckSpec) -> PropertySpec:
     """The property of a scenario's ``check:`` entry."""
+    assert is_property_name(entry.property), entry.property  # the loader checked it
     return PropertySpec(
         name=entry.property,
         agent=entry.agent,
@@ -79,6 +82,11 @@ def spec_of(entry: CheckSpec) -> PropertySpec:
         max_steps=entry.max_steps,
         until_sync=entry.until_sync,
     )
+
+
+def _expect(entry: CheckSpec) -> Status | None:
+    assert entry.expect is None or is_status(entry.expect), entry.expect  # the loader checked it
+    return entry.expect
 
 
 def file_labels(paths: list[str]) -> list[str]:
@@ -127,6 +135,7 @@ def _jobs(
     index: int, path: str, sc: Scenario, prop: str | None, agent: str | None
 ) -> tuple[list[Job], list[Problem]]:
     if prop is not None:
+        assert is_property_name(prop), prop  # _options checked it
         names = sc.mission.agent_names
         if agent is not None and agent not in names:
             message = f"unknown agent {agent!r} (agents: {', '.join(names)})"
@@ -136,7 +145,9 @@ def _jobs(
     if not sc.checks:
         message = "no check: entries to verify (add some, or give --property)"
         return [], [Problem(path, 0, 0, "check", message)]
-    jobs = [Job(index, i, spec_of(c), c.expect, c.line, c.column) for i, c in enumerate(sc.checks)]
+    jobs = [
+        Job(index, i, spec_of(c), _expect(c), c.line, c.column) for i, c in enumerate(sc.checks)
+    ]
     return jobs, []
 
 

@@ -2,8 +2,8 @@
 
 Every error syncguard raises on purpose derives from :class:`SyncguardError`. The classes also
 subclass the built-in that fits (``ValueError`` for bad input, ``RuntimeError`` for bugs) so
-callers that know nothing of syncguard can still catch them sensibly. "No solution" and
-"misuse" are kept apart, as in networkx: :class:`NoPlanError` is an answer, the others are not.
+callers that know nothing of syncguard can still catch them sensibly. "No solution" is an
+answer, not an error: the planner returns it (``syncguard.planner.Infeasible``), never raises it.
 """
 
 from __future__ import annotations
@@ -57,14 +57,6 @@ class DisturbanceError(TransitionError):
 
 class PlanError(SyncguardError, ValueError):
     """A plan that is not a valid answer to its planning problem (bad trajectory, Φ, Ψ or Ξ)."""
-
-
-class NoPlanError(SyncguardError):
-    """The planning problem has no solution (an answer, not a misuse)."""
-
-    def __init__(self, message: str, conflict: tuple[str, ...] = ()) -> None:
-        self.conflict = conflict
-        super().__init__(message)
 
 
 class InternalError(SyncguardError, RuntimeError):

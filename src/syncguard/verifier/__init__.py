@@ -1,15 +1,20 @@
 """The verifier: the paper's guarantees as bounded properties, the search over disturbances,
 verdicts, and counterexample traces confirmed by the reference executor (docs/design.md §5, §7)."""
 
-from syncguard.verifier.check import Verdict, check
-from syncguard.verifier.properties import PROPERTIES, PropertySpec, judge
-from syncguard.verifier.trace import FORMAT, Replay, load_trace, replay, trace_schema
+from syncguard.model.properties import PROPERTIES, PropertyName
+from syncguard.verifier.check import check
+from syncguard.verifier.properties import PropertySpec, judge
+from syncguard.verifier.replay import Replay, replay
+from syncguard.verifier.trace import FORMAT, load_trace, trace_schema
+from syncguard.verifier.verdict import Status, Verdict
 
 __all__ = [
     "FORMAT",
     "PROPERTIES",
+    "PropertyName",
     "PropertySpec",
     "Replay",
+    "Status",
     "Verdict",
     "check",
     "judge",

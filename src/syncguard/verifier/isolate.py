@@ -34,10 +34,10 @@ from multiprocessing.process import BaseProcess
 from typing import Any
 
 from syncguard.scenario import Scenario, load_scenario
-from syncguard.verifier.check import Verdict, _bound, _provenance, check
-from syncguard.verifier.properties import PropertySpec
-from syncguard.verifier.search import Coverage
-from syncguard.verifier.trace import mission_for
+from syncguard.verifier.check import check
+from syncguard.verifier.properties import PropertySpec, mission_for
+from syncguard.verifier.search import SearchCounts
+from syncguard.verifier.verdict import CheckContext, Coverage, Location, Status, Verdict
 
 TEST_SLEEP_ENV = "SYNCGUARD_TEST_SLEEP"
 """Environment variable of the test-only sleep hook (seconds, in the worker, before a check)."""
@@ -62,7 +62,7 @@ class Task:
     sha256: str
     spec: PropertySpec
     budget_seconds: float | None = None
-    expect: str | None = None
+    expect: Status | None = None
     line: int = 0
     column: int = 0
 
@@ -120,11 +120,11 @@ def _run_task(
         return budget_verdict(scenario, task, time.monotonic() - received)
     last = [0.0]
 
-    def progress(coverage: Coverage) -> None:
+    def progress(counts: SearchCounts) -> None:
         now = time.monotonic()
         if now - last[0] >= 0.2:
             last[0] = now
-            conn.send(("progress", coverage.runs, coverage.states))
+            conn.send(("progress", counts.runs, counts.states))
 
     return check(
         scenario,
@@ -132,33 +132,18 @@ def _run_task(
         budget_seconds=budget,
         on_progress=progress,
         expect=task.expect,
-        line=task.line,
-        column=task.column,
+        location=Location(task.line, task.column),
         started=received,  # loading counts against the budget too
     )
 
 
 def budget_verdict(scenario: Scenario, task: Task, seconds: float) -> Verdict:
     """The ``unknown`` verdict of a check that was stopped when its budget ran out."""
-    mission = scenario.mission
-    if task.spec.algorithm is not None:
-        mission = mission_for(mission, task.spec.algorithm)
-    budget = task.budget_seconds
-    return Verdict(
-        status="unknown",
-        spec=task.spec,
-        scenario=scenario.path,
-        sha256=scenario.sha256,
-        mission=mission.name,
-        bound=_bound(mission, task.spec),
-        coverage={"method": "explicit", "complete": False},
-        reason=f"budget of {budget:g} s exhausted",
-        expect=task.expect,
-        line=task.line,
-        column=task.column,
-        seconds=seconds,
-        provenance=_provenance(scenario, mission),
-    )
+    mission = mission_for(scenario.mission, task.spec.algorithm)
+    location = Location(task.line, task.column)
+    ctx = CheckContext.of(scenario, task.spec, mission, expect=task.expect, location=location)
+    reason = f"budget of {task.budget_seconds:g} s exhausted"
+    return Verdict(ctx, "unknown", reason, Coverage("explicit", complete=False), seconds=seconds)
 
 
 class IsolatedChecker:

@@ -14,23 +14,24 @@ at ``κ`` is ``n``-step recoverable when Algorithm 2 rejoins within ``n`` steps 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 from syncguard.executor import StepRecord
 from syncguard.model import JointPlan, Mission, next_sync_step
-
-PROPERTIES = ("plan", "theorem1", "sync", "satisfaction", "theorem2", "recoverability")
-"""Every property name of docs/design.md §5."""
+from syncguard.model.mission import Algorithm
+from syncguard.model.properties import PropertyName
 
 Kind = Literal["pending", "excluded", "vacuous", "ok", "fail"]
+"""A run's judgement: ``ok`` and ``fail`` are one run's; ``holds`` and ``violated`` (the
+verdict statuses) are every run's."""
 
 
 @dataclass(frozen=True)
 class PropertySpec:
     """What to check: a property and its parameters (a scenario's ``check:`` entry)."""
 
-    name: str
+    name: PropertyName
     agent: str | None = None
     from_step: int = 0
     assume: str | None = None  # "none" drops the hypothesis
@@ -42,7 +43,7 @@ class PropertySpec:
         return self.assume != "none"
 
     def label(self) -> str:
-        parts = [self.name]
+        parts: list[str] = [self.name]
         if self.agent:
             parts.append(f"agent={self.agent}")
         if self.from_step:
@@ -56,7 +57,7 @@ class PropertySpec:
         return " ".join(parts)
 
     @property
-    def algorithm(self) -> Literal["alg1", "alg3"] | None:
+    def algorithm(self) -> Algorithm | None:
         """The planner the property's statement is about (``None``: the scenario's)."""
         if self.name == "theorem1":
             return "alg1"
@@ -84,9 +85,12 @@ class Judgement:
 PENDING = Judgement("pending")
 
 
-def plan_at(records: Sequence[StepRecord], step: int) -> JointPlan | None:
-    """The plan the planner held after ``step`` (``τ^step_plan``)."""
-    return records[step].plan if step < len(records) else None
+def mission_for(mission: Mission, algorithm: Algorithm | None) -> Mission:
+    """``mission`` planned by ``algorithm`` (a property may name its own planner: see
+    :attr:`PropertySpec.algorithm`; ``None`` keeps the scenario's)."""
+    if algorithm is None or mission.planner.algorithm == algorithm:
+        return mission
+    return replace(mission, planner=replace(mission.planner, algorithm=algorithm))
 
 
 def next_sync(mission: Mission, plan: JointPlan, agent: str, after: int) -> int | None:

@@ -5,7 +5,7 @@ A :class:`FileResult` is one scenario file: the problems that made it unreadable
 ``expect``, or, without an ``expect``, when it is ``violated``; a check that raised (a bug) is
 an error, never a verdict. The reports only read these results:
 
-- :func:`json_report`: one ``Verdict.data()`` per check (deterministic), plus ``trace``;
+- :func:`json_report`: one ``Verdict.to_data()`` per check (deterministic), plus ``trace``;
 - :func:`junit_report`: one ``<testsuite>`` per file, one ``<testcase>`` per check, in the
   shape of the Jenkins ``junit-10.xsd``;
 - :func:`sarif_report`: SARIF 2.1.0, one result per failing check, located at its ``check:``
@@ -22,9 +22,10 @@ from urllib.parse import quote
 
 from syncguard import __version__
 from syncguard.model.exceptions import Problem
-from syncguard.verifier.check import Verdict
+from syncguard.model.properties import PROPERTIES
 from syncguard.verifier.isolate import CheckFailure
-from syncguard.verifier.properties import PROPERTIES, PropertySpec
+from syncguard.verifier.properties import PropertySpec
+from syncguard.verifier.verdict import Verdict
 
 SARIF_SCHEMA = "https://json.schemastore.org/sarif-2.1.0.json"
 
@@ -115,14 +116,14 @@ class FileResult:
 
 
 def json_report(files: list[FileResult]) -> list[dict[str, Any]]:
-    """One ``Verdict.data()`` per check, with ``trace`` (the trace file of a violation, else
+    """One ``Verdict.to_data()`` per check, with ``trace`` (the trace file of a violation, else
     ``null``). A check that raised gives ``status: "error"`` with the message as ``reason``.
     Deterministic: no times, no hash-ordered collections."""
     out: list[dict[str, Any]] = []
     for f in files:
         for c in f.checks:
             if c.verdict is not None:
-                out.append({**c.verdict.data(), "trace": c.trace_path})
+                out.append({**c.verdict.to_data(), "trace": c.trace_path})
             else:
                 out.append(
                     {

@@ -84,8 +84,9 @@ class BudgetExceeded(Exception):
 
 
 @dataclass
-class Coverage:
-    """How much of the bound a search covered."""
+class SearchCounts:
+    """How much of the bound a search covered, counted as it goes (the verdict's
+    :class:`~syncguard.verifier.verdict.Coverage` is made from it)."""
 
     runs: int = 0
     states: int = 0
@@ -123,15 +124,15 @@ def explore(
     planner: CachingPlanner,
     *,
     deadline: float | None = None,
-    on_progress: Callable[[Coverage], None] | None = None,
-) -> tuple[Found | None, Coverage]:
+    on_progress: Callable[[SearchCounts], None] | None = None,
+) -> tuple[Found | None, SearchCounts]:
     """Explore every run of ``mission`` (disturbance sequences of the envelope, or only the
     undisturbed run when ``spec`` assumes perfect execution) and judge each.
 
     Returns
     -------
-    (Found | None, Coverage)
-        The first violating run found (fewest events first), and the coverage.
+    (Found | None, SearchCounts)
+        The first violating run found (fewest events first), and what was covered.
 
     Raises
     ------
@@ -139,7 +140,7 @@ def explore(
         When ``deadline`` (a ``time.monotonic()`` value) passes.
     """
     executor = Executor(mission, planner)
-    coverage = Coverage()
+    coverage = SearchCounts()
     root = executor.init()
     env = mission.envelope
     max_events = env.max_events if (env is not None and spec.disturbed) else 0
@@ -155,9 +156,9 @@ def _explore_exactly(
     spec: PropertySpec,
     root: ExecState,
     exact: int,
-    coverage: Coverage,
+    coverage: SearchCounts,
     deadline: float | None,
-    on_progress: Callable[[Coverage], None] | None,
+    on_progress: Callable[[SearchCounts], None] | None,
 ) -> Found | None:
     """Depth-first over runs with exactly ``exact`` disturbance events."""
     mission = executor.mission

@@ -1,9 +1,12 @@
-"""The one way the commands write a file: atomically, with the permissions the umask asks for.
+"""The one way syncguard writes a file: atomically, with the permissions the umask asks for.
 
 :func:`write_atomic` writes to a temporary file in the target's directory and renames it over
 the target, so a reader never sees a half-written file and a failure (a full disk, Ctrl-C)
 leaves an existing file as it was. ``tempfile.mkstemp`` creates its file with mode ``0600``;
 the file is given ``0666 & ~umask`` before the rename, like any file a program creates.
+
+A file that cannot be written is an :class:`OutputError` whose message names the file and says
+why; the command line prints that message and exits 2.
 """
 
 from __future__ import annotations
@@ -14,12 +17,17 @@ import tempfile
 import threading
 from pathlib import Path
 
-import typer
-
-from syncguard.cli import output
-from syncguard.cli.exit_codes import BAD_INPUT
+from syncguard.model.exceptions import SyncguardError
 
 _UMASK_LOCK = threading.Lock()
+
+
+class OutputError(SyncguardError, OSError):
+    """An output file cannot be written: its directory is missing, or writing it failed.
+
+    The message is the whole story, ``PATH: directory DIR does not exist`` or ``PATH: cannot
+    write the WHAT: REASON``; the target is then unchanged and no temporary file is left behind.
+    """
 
 
 def current_umask() -> int:
@@ -39,17 +47,12 @@ def current_umask() -> int:
     return mask
 
 
-def _fail(message: str) -> typer.Exit:
-    output.stderr().print(message, markup=False)
-    return typer.Exit(BAD_INPUT)
-
-
 def check_directory(path: str | Path) -> None:
-    """Exit 2 with ``PATH: directory DIR does not exist`` unless ``path``'s directory exists
-    (for commands that check before long work, not only when they write)."""
+    """Raise :class:`OutputError` ``PATH: directory DIR does not exist`` unless ``path``'s
+    directory exists (for commands that check before long work, not only when they write)."""
     directory = Path(path).parent
     if not directory.is_dir():
-        raise _fail(f"{path}: directory {directory} does not exist")
+        raise OutputError(f"{path}: directory {directory} does not exist")
 
 
 def write_atomic(path: str | Path, data: bytes | str, *, what: str, fsync: bool = False) -> None:
@@ -68,10 +71,9 @@ def write_atomic(path: str | Path, data: bytes | str, *, what: str, fsync: bool 
 
     Raises
     ------
-    typer.Exit
-        With exit code 2 after printing ``PATH: directory DIR does not exist`` or
-        ``PATH: cannot write the WHAT: REASON``; the target is then unchanged and no temporary
-        file is left behind.
+    OutputError
+        ``PATH: directory DIR does not exist`` or ``PATH: cannot write the WHAT: REASON``; the
+        target is then unchanged and no temporary file is left behind.
     """
     check_directory(path)
     target = Path(path)
@@ -90,11 +92,11 @@ def write_atomic(path: str | Path, data: bytes | str, *, what: str, fsync: bool 
         os.replace(tmp, target)
         tmp = None
     except OSError as exc:
-        raise _fail(f"{path}: cannot write the {what}: {exc.strerror or exc}") from None
+        raise OutputError(f"{path}: cannot write the {what}: {exc.strerror or exc}") from None
     finally:  # also on KeyboardInterrupt
         if tmp is not None:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
 
 
-__all__ = ["check_directory", "current_umask", "write_atomic"]
+__all__ = ["OutputError", "check_directory", "current_umask", "write_atomic"]

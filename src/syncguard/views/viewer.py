@@ -7,6 +7,9 @@ sites. The page draws the map with every agent's position at the current step, a
 (play/pause, left/right arrows), the selected agent's realized path, eigen plan, the
 planner's belief of it and the planner's plan, disturbances, recoveries with n*, a swim-lane
 timeline, the violation with a button to its step, and a state table for the current step.
+
+:func:`view_data` gathers what the page shows and :func:`render_html` makes the page; the
+command writes it with :func:`syncguard.views.files.write_atomic`.
 """
 
 from __future__ import annotations
@@ -17,12 +20,11 @@ import re
 from importlib import resources
 from typing import Any
 
-from syncguard.cli import files
 from syncguard.model import Mission
 from syncguard.model.sync import AtRegion, WithAgent
 from syncguard.verifier.trace import spec_from_data
 
-ASSETS = "cli/viewer_assets"
+ASSETS = "views/viewer_assets"
 _COORD_NAME = re.compile(r"^\s*(-?\d+(?:\.\d+)?)\s*,\s*(-?\d+(?:\.\d+)?)\s*$")
 
 
@@ -241,11 +243,6 @@ def render_html(view: dict[str, Any]) -> str:
     return page
 
 
-def write_atomic(path: str, text: str) -> None:
-    """Write the page ``text`` to ``path`` with :func:`syncguard.cli.files.write_atomic`."""
-    files.write_atomic(path, text, what="viewer page")
-
-
 __all__ = [
     "is_run_record",
     "map_data",
@@ -253,5 +250,4 @@ __all__ = [
     "run_record_schema",
     "script_json",
     "view_data",
-    "write_atomic",
 ]
