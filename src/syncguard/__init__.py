@@ -20,11 +20,12 @@ Where to start::
 
 Packages, each building only on those before it: ``syncguard.model`` (the abstraction, no
 solver), ``syncguard.scenario`` (the file format), ``syncguard.encodings`` (the only z3 user),
-``syncguard.planner``, ``syncguard.executor``, ``syncguard.verifier``, ``syncguard.cli`` (the
-``syncguard`` command). Every error syncguard raises is a :class:`SyncguardError`; bad input is
-a :class:`ScenarioError` (also a ``ValueError``) carrying located problems; the whole hierarchy is
-in ``syncguard.model.exceptions``. The design and the readings taken are in the repository's
-``docs/`` (``design.md``, ``semantics.md``).
+``syncguard.planner``, ``syncguard.executor``, ``syncguard.verifier``, ``syncguard.views``
+(pictures and files), ``syncguard.cli`` (the ``syncguard`` command). Every error syncguard
+raises is a :class:`SyncguardError`; bad input is a :class:`ScenarioError` (also a
+``ValueError``) carrying located problems; the whole hierarchy is in
+``syncguard.model.exceptions``. The design, the architecture and the readings taken are in the
+repository's ``docs/`` (``design.md``, ``architecture.md``, ``semantics.md``).
 """
 
 from syncguard.model.exceptions import DisturbanceError as DisturbanceError
