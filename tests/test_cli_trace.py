@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from pathlib import Path
 from typing import Any
@@ -11,6 +12,8 @@ import pytest
 
 from syncguard.cli.main import run
 from syncguard.cli.trace_cmd import parse_steps, plan_state, state_text
+from syncguard.model import TraceError
+from syncguard.verifier import load_trace
 
 EXAMPLES = Path(__file__).parent / "data" / "examples"
 E1 = EXAMPLES / "e1_line_depot.yaml"
@@ -239,3 +242,55 @@ def test_show_a_plan_violation_at_step_0(
     assert "violation at step 0: no plan from step 0 within horizon 6" in out
     assert "no plan: no plan from step 0" in out
     assert "outcome: task not done; aborts: step 0: no initial plan" in out
+
+
+def test_a_bug_in_replay_is_an_internal_error_exit_4(
+    capsys: pytest.CaptureFixture[str], traces: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A bug while replaying is not "not confirmed" (exit 1) but an internal error (exit 4)."""
+    from syncguard.executor import Executor
+
+    def broken(*args: object, **kwargs: object) -> object:
+        raise RuntimeError("a bug in the executor")
+
+    monkeypatch.setattr(Executor, "step", broken)
+    code, out, err = cli(capsys, "trace", "replay", str(traces / SYNC), "--scenario", str(E1))
+    assert code == 4, out + err
+    assert "not confirmed" not in out
+    assert "a bug in the executor" in err
+
+
+def test_replay_against_a_scenario_with_other_agents_is_not_confirmed(
+    capsys: pytest.CaptureFixture[str], traces: Path
+) -> None:
+    code, out, err = cli(capsys, "trace", "replay", str(traces / SYNC), "--scenario", str(DESIGN))
+    assert code == 1, out + err
+    assert "are not the scenario's" in out
+
+
+def test_trace_files_must_be_regular_files_exit_2(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    code, _, err = cli(capsys, "trace", "show", str(tmp_path))
+    assert code == 2 and f"{tmp_path}: is a directory, not a file" in err
+    fifo = tmp_path / "pipe.json"
+    os.mkfifo(fifo)
+    code, _, err = cli(capsys, "trace", "replay", str(fifo))
+    assert code == 2 and f"{fifo}: not a regular file" in err
+
+
+def test_load_trace_types_the_header(traces: Path) -> None:
+    trace = load_trace(traces / SYNC)
+    data = _load(traces / SYNC)
+    assert trace.data == data
+    assert trace.scenario.path == data["scenario"]["path"] == str(E1)
+    assert trace.scenario.sha256 == data["scenario"]["sha256"]
+    assert trace.spec.name == "sync" and trace.spec.agent == data["property"]["agent"]
+    assert trace.status == "violated"
+    assert trace.violation.to_data() == data["violation"]
+    assert (trace.seed, trace.horizon) == (data["seed"], data["horizon"])
+    assert trace.planner.algorithm == data["planner"]["algorithm"]
+    assert trace.agents == tuple(data["agents"])
+    assert [e.step for e in trace.events] == [e["step"] for e in data["disturbances"]]
+    with pytest.raises(TraceError, match="no such file"):
+        load_trace(traces / "missing.json")

@@ -9,11 +9,9 @@ through the reference executor and exits 0 only when it is confirmed.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated, Any
 
-import jsonschema
 import typer
 from rich.console import Console
 from rich.table import Table
@@ -22,74 +20,27 @@ from rich.text import Text
 from syncguard.cli import helptext, output
 from syncguard.cli.common import load_or_exit, render_or_exit, write_file
 from syncguard.cli.exit_codes import BAD_INPUT, OK, VIOLATED
-from syncguard.model.exceptions import SyncguardError
+from syncguard.model import TraceError
 from syncguard.verifier import replay, trace_schema
-from syncguard.verifier.trace import spec_from_data
+from syncguard.verifier.trace import Trace, check_schema, load_trace, parse_trace, read_json
 
 State = dict[str, Any]
 Step = dict[str, Any]
 
-MAX_SCHEMA_ERRORS = 20
 
-
-def _json_path(parts: Any) -> str:
-    out = ""
-    for part in parts:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
-    return out or "(top level)"
-
-
-def _fail(message: str) -> typer.Exit:
-    output.stderr().print(message, markup=False)
+def _bad_trace(exc: TraceError) -> typer.Exit:
+    err = output.stderr()
+    for message in exc.messages:
+        err.print(message, markup=False)
     return typer.Exit(BAD_INPUT)
 
 
-def read_json(path: str) -> Any:
-    """Read a JSON file, or print a located problem and exit 2."""
-    try:
-        text = Path(path).read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise _fail(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise _fail(f"{path}: is a directory, not a file") from None
-    except UnicodeDecodeError as exc:
-        raise _fail(f"{path}: not UTF-8 text (invalid byte at offset {exc.start})") from None
-    except OSError as exc:
-        raise _fail(f"{path}: cannot read: {exc.strerror or exc}") from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise _fail(f"{path}:{exc.lineno}:{exc.colno}: invalid JSON: {exc.msg}") from None
-
-
-def check_schema(path: str, data: Any, schema: dict[str, Any]) -> None:
-    """Print every (up to 20) schema problem located by its JSON path, and exit 2; or return."""
-    err = output.stderr()
-    validator = jsonschema.Draft202012Validator(schema)
-    errors = sorted(validator.iter_errors(data), key=lambda e: [str(p) for p in e.absolute_path])
-    if errors:
-        for e in errors[:MAX_SCHEMA_ERRORS]:
-            err.print(f"{path}: {_json_path(e.absolute_path)}: {e.message}", markup=False)
-        if len(errors) > MAX_SCHEMA_ERRORS:
-            err.print(f"{path}: ... and {len(errors) - MAX_SCHEMA_ERRORS} more", markup=False)
-        raise typer.Exit(BAD_INPUT)
-
-
-def read_trace(path: str) -> dict[str, Any]:
+def read_trace(path: str) -> Trace:
     """Read and validate a trace file, or print located problems and exit 2."""
-    data = read_json(path)
-    return validate_trace(path, data)
-
-
-def validate_trace(path: str, data: Any) -> dict[str, Any]:
-    """``data`` if it is a valid trace; else print located problems and exit 2."""
-    if isinstance(data, dict) and data.get("format") not in (None, "syncguard-trace/1"):
-        found = data.get("format")
-        raise _fail(f"{path}: format: {found!r} is not syncguard-trace/1")
-    check_schema(path, data, trace_schema())
-    if not isinstance(data, dict):  # pragma: no cover - the schema says object
-        raise _fail(f"{path}: not a trace")
-    return data
+    try:
+        return load_trace(path)
+    except TraceError as exc:
+        raise _bad_trace(exc) from None
 
 
 # -- show -------------------------------------------------------------------------------------
@@ -267,31 +218,29 @@ def violation_place(violation: dict[str, Any]) -> str:
     return where + (f", agent {violation['agent']}" if violation.get("agent") else "")
 
 
-def header_lines(trace: dict[str, Any], trace_file: str) -> list[str]:
-    spec = spec_from_data(trace["property"])
-    sc = trace["scenario"]
-    v = trace["violation"]
-    planner = trace["planner"]
-    where = violation_place(v)
+def header_lines(trace: Trace, trace_file: str) -> list[str]:
+    sc = trace.scenario
+    v = trace.violation
+    planner = trace.planner
+    where = violation_place(trace.data["violation"])
     lines = [
-        f"trace {trace_file}: scenario {sc['path']} ({sc['name']}, sha256 {sc['sha256'][:12]}…)",
-        f"property: {spec.label()}; verdict: {trace['verdict']['status']} "
-        f"(planner {planner['algorithm']}, {planner['objective']}, seed {trace['seed']}, "
-        f"horizon {trace['horizon']})",
-        f"violation {where}: {v['what']}",
+        f"trace {trace_file}: scenario {sc.path} ({sc.name}, sha256 {sc.sha256[:12]}…)",
+        f"property: {trace.spec.label()}; verdict: {trace.status} "
+        f"(planner {planner.algorithm}, {planner.objective}, seed {trace.seed}, "
+        f"horizon {trace.horizon})",
+        f"violation {where}: {v.what}",
     ]
-    events = trace["disturbances"]
-    if events:
+    if trace.events:
         parts = []
-        for e in events:
-            change = [f"to {e['to']}"] if e.get("to") else []
-            if e.get("energy_loss"):
-                change.append(f"energy -{e['energy_loss']}")
-            parts.append(f"step {e['step']} {e['agent']} {' '.join(change)}")
+        for e in trace.events:
+            change = [f"to {e.to}"] if e.to else []
+            if e.energy_loss:
+                change.append(f"energy -{e.energy_loss}")
+            parts.append(f"step {e.step} {e.agent} {' '.join(change)}")
         lines.append("disturbances: " + "; ".join(parts))
     else:
         lines.append("disturbances: none")
-    out = trace["outcome"]
+    out = trace.data["outcome"]
     task = "task time " + str(out["task_time"]) if out["task_time"] is not None else "task not done"
     aborts = "; ".join(f"step {a['step']}: {a['reason']}" for a in out["aborts"])
     lines.append(f"outcome: {task}" + (f"; aborts: {aborts}" if aborts else ""))
@@ -354,15 +303,15 @@ def show(
     problem).
     """
     trace = read_trace(trace_file)
-    names: list[str] = list(trace["agents"])
+    names: list[str] = list(trace.agents)
     if agents:
         unknown = [a for a in agents if a not in names]
         if unknown:
             raise _bad(f"--agent: unknown agent {unknown[0]!r} (agents: {', '.join(names)})")
         names = [a for a in names if a in agents]
-    steps: list[Step] = trace["steps"]
+    steps: list[Step] = trace.steps
     first, last = parse_steps(steps_opt, int(steps[-1]["step"]))
-    violation = trace["violation"]
+    violation = trace.data["violation"]
     out = output.stdout()
     if not out.is_terminal:
         out = Console(soft_wrap=True, highlight=False, width=100_000)
@@ -488,24 +437,18 @@ def replay_command(
     trace = read_trace(trace_file)
     path = scenario
     if path is None:
-        recorded = trace["scenario"]["path"]
-        path = find_scenario(recorded, trace["scenario"].get("sha256"), trace_file)
+        recorded = trace.scenario.path
+        path = find_scenario(recorded, trace.scenario.sha256, trace_file)
         if path is None:
             raise _bad(scenario_not_found(recorded, trace_file))
     sc = load_or_exit(path)
     out = output.stdout()
-    try:
-        result = replay(trace, sc.mission, sc.sha256)
-        problems = list(result.problems)
-        confirmed = result.confirmed
-    except (SyncguardError, KeyError, ValueError, TypeError, IndexError) as exc:
-        problems = [f"the executor could not replay the trace: {type(exc).__name__}: {exc}"]
-        confirmed = False
-    if confirmed:
-        v = trace["violation"]
+    result = replay(trace, sc.mission, sc.sha256)
+    problems = list(result.problems)
+    if result.confirmed:
         out.print(
-            f"{trace_file}: confirmed ({len(trace['steps'])} steps replayed against {path}; "
-            f"violation {violation_place(v)}: {v['what']})",
+            f"{trace_file}: confirmed ({len(trace.steps)} steps replayed against {path}; "
+            f"violation {violation_place(trace.data['violation'])}: {trace.violation.what})",
             markup=False,
         )
         raise typer.Exit(OK)
@@ -579,12 +522,16 @@ def render_command(
     parent = Path(out_file).parent
     if not parent.is_dir():
         raise _bad(f"-o {out_file}: directory {parent} does not exist")
-    data = read_json(trace_file)
-    run = isinstance(data, dict) and viewer.is_run_record(data)
-    if run:
-        check_schema(trace_file, data, viewer.run_record_schema(trace_schema()))
-    else:
-        data = validate_trace(trace_file, data)
+    trace: Trace | None = None
+    try:
+        data = read_json(trace_file)
+        if isinstance(data, dict) and viewer.is_run_record(data):
+            check_schema(trace_file, data, viewer.run_record_schema(trace_schema()))
+        else:
+            trace = parse_trace(data, trace_file)
+            data = trace.data
+    except TraceError as exc:
+        raise _bad_trace(exc) from None
     if suffix != ".html":
         from syncguard.views.plan_versions import render_plan_versions
 
@@ -593,24 +540,28 @@ def render_command(
     warnings: list[str] = []
     mission = None
     path: str | None = scenario
-    if path is None and not run:
-        recorded = data["scenario"]["path"]
-        path = find_scenario(recorded, data["scenario"].get("sha256"), trace_file)
+    if path is None and trace is not None:
+        recorded = trace.scenario.path
+        path = find_scenario(recorded, trace.scenario.sha256, trace_file)
         if path is None:
             why = scenario_not_found(recorded, trace_file).removeprefix(f"{trace_file}: ")
             warnings.append(f"{why} for the map (it shows only the trace's nodes)")
     if path is not None:
         sc = load_or_exit(path)
         mission = sc.mission
-        if not run and sc.sha256 != data["scenario"]["sha256"]:
+        if trace is not None and sc.sha256 != trace.scenario.sha256:
             warnings.append(f"scenario {path} changed since the trace was written (SHA-256)")
         unknown = [a for a in data["agents"] if a not in mission.agent_names]
         if unknown:
             raise _bad(f"{path}: has no agent {unknown[0]!r} of {trace_file}; wrong --scenario?")
-    elif run:
+    elif trace is None:
         warnings.append("a run record does not name its scenario: give --scenario FILE for the map")
     view = viewer.view_data(
-        data, mission, source=Path(trace_file).name, scenario_path=path, warnings=warnings
+        trace if trace is not None else data,
+        mission,
+        source=Path(trace_file).name,
+        scenario_path=path,
+        warnings=warnings,
     )
     try:
         page = viewer.render_html(view)

@@ -12,6 +12,7 @@ from syncguard.model.exceptions import (
     Problem,
     ScenarioError,
     SyncguardError,
+    TraceError,
     TransitionError,
 )
 from syncguard.model.graph import Graph
@@ -68,6 +69,7 @@ __all__ = [
     "SyncguardError",
     "TaskSite",
     "TaskUpdate",
+    "TraceError",
     "TransitionError",
     "WithAgent",
     "backward_thresholds",

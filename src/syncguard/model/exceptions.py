@@ -59,5 +59,15 @@ class PlanError(SyncguardError, ValueError):
     """A plan that is not a valid answer to its planning problem (bad trajectory, Φ, Ψ or Ξ)."""
 
 
+class TraceError(SyncguardError, ValueError):
+    """A trace file that cannot be read or is not a valid ``syncguard-trace/1`` trace, or a
+    trace that does not replay; carries every message, each located (file, line and column or
+    JSON path)."""
+
+    def __init__(self, messages: list[str] | tuple[str, ...]) -> None:
+        self.messages: tuple[str, ...] = tuple(messages)
+        super().__init__("\n".join(self.messages))
+
+
 class InternalError(SyncguardError, RuntimeError):
     """A bug in syncguard: an invariant that should always hold did not."""

@@ -16,19 +16,20 @@ from syncguard.executor import Executor, StepRecord, step_data
 from syncguard.model import (
     AgentState,
     DisturbanceError,
-    DisturbanceEvent,
     JointPlan,
     Mission,
+    ModelError,
     PlanError,
     PlanRequest,
     PlanResponse,
+    TraceError,
     TransitionError,
 )
 from syncguard.model.constraints import check_solution
 from syncguard.planner import planning_problem
 from syncguard.verifier.properties import PropertySpec, judge, mission_for
 from syncguard.verifier.recoverability import recovery_bound, recovery_of
-from syncguard.verifier.trace import FORMAT, spec_from_data
+from syncguard.verifier.trace import FORMAT, Trace, parse_trace
 from syncguard.verifier.verdict import TraceData
 
 
@@ -37,6 +38,9 @@ def _plan_from(data: dict[str, Any] | None, agents: tuple[str, ...]) -> JointPla
         return None
     start = int(data["start"])
     per_agent = data["agents"]
+    missing = [a for a in agents if a not in per_agent]
+    if missing:
+        raise TraceError([f"a recorded plan has no states of agent {missing[0]!r}"])
     length = len(per_agent[agents[0]])
     states = [
         tuple(AgentState(per_agent[a][j]["node"], per_agent[a][j]["energy"]) for a in agents)
@@ -86,37 +90,52 @@ def _normal(data: Any) -> Any:
     return json.loads(json.dumps(data))
 
 
-def replay(trace: TraceData, mission: Mission, sha256: str | None = None) -> Replay:
+def replay(trace: Trace | TraceData, mission: Mission, sha256: str | None = None) -> Replay:
     """Re-run ``trace`` through the executor and check it step by step.
 
     Parameters
     ----------
     trace
-        A ``syncguard-trace/1`` document.
+        A trace of :func:`~syncguard.verifier.trace.load_trace`, or a ``syncguard-trace/1``
+        document (schema-checked here).
     mission
         The scenario's mission (its planner algorithm is taken from the trace).
     sha256
         The scenario file's hash, checked against the trace's when given.
+
+    Raises
+    ------
+    syncguard.model.TraceError
+        ``trace`` is a document that is not a valid trace.
     """
     problems: list[str] = []
-    if trace.get("format") != FORMAT:
-        return Replay(False, (f"not a {FORMAT} trace",), ())
-    if sha256 is not None and trace["scenario"]["sha256"] != sha256:
+    if not isinstance(trace, Trace):
+        if trace.get("format") != FORMAT:
+            return Replay(False, (f"not a {FORMAT} trace",), ())
+        trace = parse_trace(trace)
+    if sha256 is not None and trace.scenario.sha256 != sha256:
         problems.append("the scenario file changed since the trace was written (SHA-256 differs)")
-    m = mission_for(mission, trace["planner"]["algorithm"])
-    steps = trace["steps"]
+    m = mission_for(mission, trace.planner.algorithm)
+    if set(trace.agents) != set(m.agent_names):
+        return Replay(
+            False,
+            (
+                *problems,
+                f"the trace's agents ({', '.join(trace.agents)}) are not the scenario's "
+                f"({', '.join(m.agent_names)})",
+            ),
+            (),
+        )
+    steps = trace.steps
     planner = ReplayPlanner(m, steps)
     executor = Executor(m, planner)
-    events = [
-        DisturbanceEvent(e["step"], e["agent"], e.get("to"), e.get("energy_loss", 0))
-        for e in trace["disturbances"]
-    ]
+    events = trace.events
     try:
         state = executor.init()
         while not state.finished and state.step + 1 < len(steps):
             k = state.step + 1
             state = executor.step(state, [e for e in events if e.step == k])
-    except (DisturbanceError, TransitionError, PlanError) as exc:
+    except (DisturbanceError, TransitionError, PlanError, ModelError, TraceError) as exc:
         return Replay(False, (*problems, f"the executor refused the trace: {exc}"), ())
     problems.extend(planner.problems)
     records = state.records
@@ -125,8 +144,7 @@ def replay(trace: TraceData, mission: Mission, sha256: str | None = None) -> Rep
     for rec, recorded in zip(records, steps, strict=False):
         if _normal(step_data(m, rec)) != _normal(recorded):
             problems.append(f"step {rec.step}: the replayed record differs from the trace")
-    spec = spec_from_data(trace["property"])
-    violation = rejudge(m, spec, records, trace["violation"])
+    violation = rejudge(m, trace.spec, records, trace.data["violation"])
     if violation is not None:
         problems.append(violation)
     return Replay(not problems, tuple(problems), records)

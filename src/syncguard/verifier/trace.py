@@ -9,18 +9,32 @@ the executor is :mod:`syncguard.verifier.replay`.
 from __future__ import annotations
 
 import json
+import os
+import stat
+from dataclasses import dataclass
+from functools import cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import jsonschema
+
 from syncguard import __version__
 from syncguard.encodings import z3_version
 from syncguard.executor import StepRecord, step_data
-from syncguard.model import DisturbanceEvent, Mission
+from syncguard.model import DisturbanceEvent, Mission, TraceError
+from syncguard.model.mission import Algorithm, Objective
 from syncguard.verifier.properties import PropertySpec
 from syncguard.verifier.verdict import CheckContext, Coverage, TraceData, Violation
 
 FORMAT = "syncguard-trace/1"
+
+
+MAX_TRACE_BYTES = 256 * 1024 * 1024
+"""Largest trace file read (256 MiB), checked before anything is parsed."""
+
+MAX_SCHEMA_ERRORS = 20
+"""Most schema problems reported for one file; one more line says how many were left out."""
 
 
 def trace_schema() -> dict[str, Any]:
@@ -28,6 +42,11 @@ def trace_schema() -> dict[str, Any]:
     text = resources.files("syncguard").joinpath("schemas/trace.schema.json").read_text("utf-8")
     data: dict[str, Any] = json.loads(text)
     return data
+
+
+@cache
+def _validator() -> jsonschema.Draft202012Validator:
+    return jsonschema.Draft202012Validator(trace_schema())
 
 
 def spec_data(spec: PropertySpec) -> dict[str, Any]:
@@ -102,17 +121,188 @@ def build_trace(
     }
 
 
-def load_trace(path: str | Path) -> TraceData:
-    """Read a trace file (JSON)."""
-    data: TraceData = json.loads(Path(path).read_text(encoding="utf-8"))
-    return data
+@dataclass(frozen=True)
+class TraceScenario:
+    """The scenario a trace was found on: its path as recorded, SHA-256 and mission name."""
+
+    path: str
+    sha256: str
+    name: str
+
+
+@dataclass(frozen=True)
+class TracePlanner:
+    """The planner configuration a trace was found with."""
+
+    algorithm: Algorithm
+    objective: Objective
+    replan_every: int
+
+
+@dataclass(frozen=True)
+class Trace:
+    """A schema-checked ``syncguard-trace/1`` trace: the typed header fields, and ``data``,
+    the document itself (for the step records and the renderers)."""
+
+    data: TraceData
+    scenario: TraceScenario
+    spec: PropertySpec
+    status: str
+    violation: Violation
+    seed: int
+    horizon: int
+    planner: TracePlanner
+    agents: tuple[str, ...]
+    events: tuple[DisturbanceEvent, ...]
+
+    @property
+    def steps(self) -> list[dict[str, Any]]:
+        """The step records, as the trace holds them."""
+        steps: list[dict[str, Any]] = self.data["steps"]
+        return steps
+
+
+def _json_path(parts: Any) -> str:
+    out = ""
+    for part in parts:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def read_json(path: str) -> Any:
+    """Read a JSON file (a regular file of at most :data:`MAX_TRACE_BYTES`, UTF-8, an optional
+    byte-order mark ignored).
+
+    Raises
+    ------
+    syncguard.model.TraceError
+        The file cannot be read, is too large or is not JSON (located by line and column).
+    """
+    try:
+        info = os.stat(path)
+        if stat.S_ISDIR(info.st_mode):
+            raise TraceError([f"{path}: is a directory, not a file"])
+        if not stat.S_ISREG(info.st_mode):
+            raise TraceError([f"{path}: not a regular file"])
+        if info.st_size > MAX_TRACE_BYTES:
+            limit = f"the limit of {MAX_TRACE_BYTES // (1024 * 1024)} MiB"
+            raise TraceError([f"{path}: file is {info.st_size} bytes, larger than {limit}"])
+        with open(path, "rb") as handle:
+            raw = handle.read(MAX_TRACE_BYTES + 1)
+    except FileNotFoundError:
+        raise TraceError([f"{path}: no such file"]) from None
+    except IsADirectoryError:  # pragma: no cover - checked above
+        raise TraceError([f"{path}: is a directory, not a file"]) from None
+    except OSError as exc:
+        raise TraceError([f"{path}: cannot read: {exc.strerror or exc}"]) from None
+    if len(raw) > MAX_TRACE_BYTES:  # pragma: no cover - the file grew while read
+        raise TraceError([f"{path}: file is larger than {MAX_TRACE_BYTES // (1024 * 1024)} MiB"])
+    try:
+        text = raw.decode("utf-8-sig").replace("\r\n", "\n").replace("\r", "\n")
+    except UnicodeDecodeError as exc:
+        raise TraceError([f"{path}: not UTF-8 text (invalid byte at offset {exc.start})"]) from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise TraceError([f"{path}:{exc.lineno}:{exc.colno}: invalid JSON: {exc.msg}"]) from None
+
+
+def check_schema(path: str, data: Any, schema: dict[str, Any] | None = None) -> None:
+    """Check ``data`` against ``schema`` (default: the trace schema).
+
+    Raises
+    ------
+    syncguard.model.TraceError
+        With every (up to :data:`MAX_SCHEMA_ERRORS`) problem, located by its JSON path.
+    """
+    validator = _validator() if schema is None else jsonschema.Draft202012Validator(schema)
+    errors = sorted(validator.iter_errors(data), key=lambda e: [str(p) for p in e.absolute_path])
+    if errors:
+        messages = [
+            f"{path}: {_json_path(e.absolute_path)}: {e.message}"
+            for e in errors[:MAX_SCHEMA_ERRORS]
+        ]
+        if len(errors) > MAX_SCHEMA_ERRORS:
+            messages.append(f"{path}: ... and {len(errors) - MAX_SCHEMA_ERRORS} more")
+        raise TraceError(messages)
+
+
+def check_steps(steps: Any, path: str = "steps") -> None:
+    """Check ``steps`` against the trace schema's step records (a trace's or run record's).
+
+    Raises
+    ------
+    syncguard.model.TraceError
+        Every (up to :data:`MAX_SCHEMA_ERRORS`) problem, located by its JSON path.
+    """
+    schema = trace_schema()
+    check_schema(
+        path,
+        steps,
+        {
+            "$schema": schema["$schema"],
+            "type": "array",
+            "items": {"$ref": "#/$defs/step"},
+            "$defs": schema["$defs"],
+        },
+    )
+
+
+def parse_trace(data: Any, path: str = "<trace>") -> Trace:
+    """Check ``data`` (a parsed JSON document) against the trace schema and type it.
+
+    Raises
+    ------
+    syncguard.model.TraceError
+        Another format, or every schema problem located by its JSON path.
+    """
+    if isinstance(data, dict) and data.get("format") not in (None, FORMAT):
+        raise TraceError([f"{path}: format: {data.get('format')!r} is not {FORMAT}"])
+    check_schema(path, data)
+    assert isinstance(data, dict)  # the schema says object
+    sc, planner, v = data["scenario"], data["planner"], data["violation"]
+    return Trace(
+        data=data,
+        scenario=TraceScenario(sc["path"], sc["sha256"], sc["name"]),
+        spec=spec_from_data(data["property"]),
+        status=data["verdict"]["status"],
+        violation=Violation(v["step"], v["agent"], v["what"]),
+        seed=data["seed"],
+        horizon=data["horizon"],
+        planner=TracePlanner(planner["algorithm"], planner["objective"], planner["replan_every"]),
+        agents=tuple(data["agents"]),
+        events=tuple(
+            DisturbanceEvent(e["step"], e["agent"], e.get("to"), e.get("energy_loss", 0))
+            for e in data["disturbances"]
+        ),
+    )
+
+
+def load_trace(path: str | Path) -> Trace:
+    """Read, parse and schema-check a trace file: the one reader of ``syncguard-trace/1``.
+
+    Raises
+    ------
+    syncguard.model.TraceError
+        As :func:`read_json` and :func:`parse_trace`, every message located.
+    """
+    name = os.fspath(path)
+    return parse_trace(read_json(name), name)
 
 
 __all__ = [
     "FORMAT",
+    "MAX_TRACE_BYTES",
+    "Trace",
+    "TracePlanner",
+    "TraceScenario",
     "build_trace",
+    "check_schema",
+    "check_steps",
     "event_data",
     "load_trace",
+    "parse_trace",
+    "read_json",
     "spec_data",
     "spec_from_data",
     "trace_schema",

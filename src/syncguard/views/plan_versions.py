@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from syncguard.model import TraceError
+from syncguard.verifier.trace import check_steps
 from syncguard.views.dot import RenderError, attr_list, check_target, html_text, write_graph
 
 PASTELS = (
@@ -75,82 +77,84 @@ def plan_versions(trace: dict[str, Any]) -> PlanVersions:
     Raises
     ------
     RenderError
-        The data has no ``steps`` or lacks the fields of a step record.
+        The data has no ``steps``, or they are not step records of the trace schema.
     """
     steps = trace.get("steps")
     if not isinstance(steps, list) or not steps:
         raise RenderError("not a trace or run record: no steps")
     try:
-        agents = tuple(trace.get("agents") or steps[0]["realized"].keys())
-        violation = trace.get("violation") or {}
-        v_step = violation.get("step")
-        v_agent = violation.get("agent")
-        planner: list[Cell] = []
-        lanes: dict[str, list[Cell]] = {a: [] for a in agents}
-        deliveries: list[tuple[int, str]] = []
-        p_version = -1
-        p_key: str | None = None
-        last_eigen: dict[str, str | None] = {a: None for a in agents}
-        versions = dict.fromkeys(agents, -1)
-        sources: dict[str, int | None] = dict.fromkeys(agents)
-        for rec in steps:
-            k = int(rec["step"])
-            info = rec.get("planner") or {}
-            plan = rec.get("plan")
-            key = _plan_key(plan)
-            called = bool(info.get("called"))
-            found = bool(info.get("plan_found"))
-            new = plan is not None and (key != p_key or (called and found))
-            if new:
-                p_version += 1
-            note = "no plan" if called and not found else ""
-            start = plan.get("start") if isinstance(plan, dict) else None
-            planner.append(
+        check_steps(steps)
+    except TraceError as exc:
+        first = exc.messages[0].removeprefix("steps: ")
+        raise RenderError(f"not a trace or run record: bad step record ({first})") from None
+    agents = tuple(trace.get("agents") or steps[0]["realized"].keys())
+    violation = trace.get("violation") or {}
+    v_step = violation.get("step")
+    v_agent = violation.get("agent")
+    planner: list[Cell] = []
+    lanes: dict[str, list[Cell]] = {a: [] for a in agents}
+    deliveries: list[tuple[int, str]] = []
+    p_version = -1
+    p_key: str | None = None
+    last_eigen: dict[str, str | None] = {a: None for a in agents}
+    versions = dict.fromkeys(agents, -1)
+    sources: dict[str, int | None] = dict.fromkeys(agents)
+    for rec in steps:
+        k = int(rec["step"])
+        info = rec.get("planner") or {}
+        plan = rec.get("plan")
+        key = _plan_key(plan)
+        called = bool(info.get("called"))
+        found = bool(info.get("plan_found"))
+        new = plan is not None and (key != p_key or (called and found))
+        if new:
+            p_version += 1
+        note = "no plan" if called and not found else ""
+        start = plan.get("start") if isinstance(plan, dict) else None
+        planner.append(
+            Cell(
+                max(p_version, 0),
+                new,
+                origin="planned" if new else "",
+                plan_start=start,
+                violation=v_step == k and v_agent is None,
+                note=note,
+            )
+        )
+        p_key = key
+        delivered = set(info.get("delivered") or ())
+        recoveries = {r["agent"]: r for r in rec.get("recoveries") or ()}
+        disturbed = {d["agent"] for d in rec.get("disturbances") or ()}
+        for a in agents:
+            eigen = (rec.get("eigen") or {}).get(a)
+            e_key = _plan_key(eigen)
+            origin = ""
+            if a in delivered and plan is not None:
+                origin = "delivered"
+                deliveries.append((k, a))
+            elif a in recoveries:
+                origin = "recovery"
+            elif e_key != last_eigen[a]:
+                origin = "changed" if eigen is not None else "none"
+            if origin:
+                versions[a] += 1
+                sources[a] = p_version if origin == "delivered" else None
+            last_eigen[a] = e_key
+            realized = (rec.get("realized") or {}).get(a) or {}
+            r = recoveries.get(a)
+            lanes[a].append(
                 Cell(
-                    max(p_version, 0),
-                    new,
-                    origin="planned" if new else "",
-                    plan_start=start,
-                    violation=v_step == k and v_agent is None,
-                    note=note,
+                    max(versions[a], 0),
+                    bool(origin),
+                    node=realized.get("node"),
+                    origin=origin,
+                    n_star=None if r is None else r.get("n_star"),
+                    plan_start=start if origin == "delivered" else None,
+                    source=sources[a],
+                    disturbed=a in disturbed,
+                    violation=v_step == k and v_agent == a,
                 )
             )
-            p_key = key
-            delivered = set(info.get("delivered") or ())
-            recoveries = {r["agent"]: r for r in rec.get("recoveries") or ()}
-            disturbed = {d["agent"] for d in rec.get("disturbances") or ()}
-            for a in agents:
-                eigen = (rec.get("eigen") or {}).get(a)
-                e_key = _plan_key(eigen)
-                origin = ""
-                if a in delivered and plan is not None:
-                    origin = "delivered"
-                    deliveries.append((k, a))
-                elif a in recoveries:
-                    origin = "recovery"
-                elif e_key != last_eigen[a]:
-                    origin = "changed" if eigen is not None else "none"
-                if origin:
-                    versions[a] += 1
-                    sources[a] = p_version if origin == "delivered" else None
-                last_eigen[a] = e_key
-                realized = (rec.get("realized") or {}).get(a) or {}
-                r = recoveries.get(a)
-                lanes[a].append(
-                    Cell(
-                        max(versions[a], 0),
-                        bool(origin),
-                        node=realized.get("node"),
-                        origin=origin,
-                        n_star=None if r is None else r.get("n_star"),
-                        plan_start=start if origin == "delivered" else None,
-                        source=sources[a],
-                        disturbed=a in disturbed,
-                        violation=v_step == k and v_agent == a,
-                    )
-                )
-    except (KeyError, TypeError, AttributeError, ValueError) as exc:
-        raise RenderError(f"not a trace or run record: bad step record ({exc})") from None
     scenario = trace.get("scenario") or {}
     name = scenario.get("name") or trace.get("mission") or ""
     prop = trace.get("property") or {}

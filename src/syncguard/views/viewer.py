@@ -22,7 +22,8 @@ from typing import Any
 
 from syncguard.model import Mission
 from syncguard.model.sync import AtRegion, WithAgent
-from syncguard.verifier.trace import spec_from_data
+from syncguard.verifier.trace import Trace
+from syncguard.verifier.verdict import Violation
 
 ASSETS = "views/viewer_assets"
 _COORD_NAME = re.compile(r"^\s*(-?\d+(?:\.\d+)?)\s*,\s*(-?\d+(?:\.\d+)?)\s*$")
@@ -150,26 +151,28 @@ def map_data(mission: Mission | None, steps: list[dict[str, Any]]) -> dict[str, 
     }
 
 
-def _violation_text(violation: dict[str, Any]) -> str:
+def _violation_text(violation: Violation) -> str:
     """``Violation at step 3, agent A1: ...``; the step or the agent left out when the trace
     has none (``null``)."""
-    step, agent = violation.get("step"), violation.get("agent")
-    where = "" if step is None else f" at step {step}"
-    if agent:
-        where += f", agent {agent}"
-    return f"Violation{where}: {violation['what']}"
+    where = "" if violation.step is None else f" at step {violation.step}"
+    if violation.agent:
+        where += f", agent {violation.agent}"
+    return f"Violation{where}: {violation.what}"
 
 
 def view_data(
-    data: dict[str, Any],
+    source_data: Trace | dict[str, Any],
     mission: Mission | None,
     *,
     source: str,
     scenario_path: str | None,
     warnings: list[str] | None = None,
 ) -> dict[str, Any]:
-    """Everything the page shows, as JSON-ready data."""
-    run = is_run_record(data)
+    """Everything the page shows, as JSON-ready data, for a trace of
+    :func:`~syncguard.verifier.trace.load_trace` or a (schema-checked) run record."""
+    trace = source_data if isinstance(source_data, Trace) else None
+    data = source_data.data if isinstance(source_data, Trace) else source_data
+    run = trace is None
     steps: list[dict[str, Any]] = data["steps"]
     agents: list[str] = list(data["agents"])
     out: dict[str, Any] = {
@@ -178,7 +181,7 @@ def view_data(
         "source": source,
         "scenario": {
             "path": scenario_path,
-            "name": data["mission"] if run else data["scenario"]["name"],
+            "name": data["mission"] if trace is None else trace.scenario.name,
         },
         "agents": agents,
         "horizon": data["horizon"],
@@ -187,7 +190,7 @@ def view_data(
         "map": map_data(mission, steps),
         "warnings": list(warnings or []),
     }
-    if run:
+    if trace is None:
         out.update(
             violation=None,
             headline="No violation: a run record (from simulate --out), not a counterexample",
@@ -200,9 +203,9 @@ def view_data(
     else:
         out.update(
             violation=data["violation"],
-            headline=_violation_text(data["violation"]),
-            property=spec_from_data(data["property"]).label(),
-            verdict=data["verdict"]["status"],
+            headline=_violation_text(trace.violation),
+            property=trace.spec.label(),
+            verdict=trace.status,
             disturbances=data["disturbances"],
             planner=data["planner"],
             seed=data["seed"],
