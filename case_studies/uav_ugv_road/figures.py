@@ -24,8 +24,8 @@ from pathlib import Path
 
 from syncguard.executor import Run, fixed, run_with
 from syncguard.model import Mission, next_sync_step
+from syncguard.planner.cache import CachingPlanner
 from syncguard.scenario import load_scenario
-from syncguard.verifier.search import CachingPlanner
 from syncguard.verifier.sweep import COLUMNS, sweep
 from syncguard.views.plots import plan_snapshots, sweep_plot
 

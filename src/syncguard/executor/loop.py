@@ -10,7 +10,7 @@ fails its checks (:class:`PlanError`).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 from syncguard.executor.protocol import Planner, PlanRequest, PlanResponse
@@ -269,6 +269,29 @@ class Executor:
             records=(*state.records, record),
             finished=k == m.horizon,
         )
+
+    def finish(
+        self,
+        state: ExecState,
+        source: Callable[[ExecState], Iterable[DisturbanceEvent]] | None = None,
+        *,
+        until: int | None = None,
+        on_step: Callable[[ExecState], None] | None = None,
+    ) -> ExecState:
+        """Run the remaining steps: to the horizon, or to step ``until`` if the run gets there
+        first. ``source`` gives each next step's events from the run so far (none: no
+        disturbance); ``on_step`` sees every state reached.
+
+        Raises
+        ------
+        DisturbanceError, TransitionError, PlanError
+            As :meth:`step`.
+        """
+        while not state.finished and (until is None or state.step < until):
+            state = self.step(state, () if source is None else source(state))
+            if on_step is not None:
+                on_step(state)
+        return state
 
     def recoveries_after(
         self, state: ExecState, events: Iterable[DisturbanceEvent]

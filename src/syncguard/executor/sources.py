@@ -91,7 +91,5 @@ def run(
 def run_with(mission: Mission, planner: Planner, source: Source) -> Run:
     """Run ``mission`` to the horizon with events from ``source``."""
     executor = Executor(mission, planner)
-    state = executor.init()
-    while not state.finished:
-        state = executor.step(state, source(executor, state))
+    state = executor.finish(executor.init(), lambda s: source(executor, s))
     return executor.to_run(state)

@@ -35,9 +35,13 @@ class SyncPlanner:
         return problem, result
 
     def plan(self, request: PlanRequest) -> PlanResponse:
-        problem, result = self.solve(request)
-        if isinstance(result, Solution):
-            return PlanResponse(result.plan)
-        if isinstance(result, Infeasible):
-            return PlanResponse(None, result.explanation(problem))
-        return PlanResponse(None, f"solver gave no answer: {result.reason}")
+        return response_of(*self.solve(request))
+
+
+def response_of(problem: PlanningProblem, result: Result) -> PlanResponse:
+    """The executor's answer for 𝒪's ``result`` on ``problem``: the plan, or why there is none."""
+    if isinstance(result, Solution):
+        return PlanResponse(result.plan)
+    if isinstance(result, Infeasible):
+        return PlanResponse(None, result.explanation(problem))
+    return PlanResponse(None, f"solver gave no answer: {result.reason}")

@@ -11,17 +11,12 @@ from syncguard.executor.serialize import outcome_data
 from syncguard.model import InternalError, Mission
 from syncguard.model.constraints import PlanningProblem
 from syncguard.planner import Infeasible, Solution
+from syncguard.planner.cache import CachingPlanner, solve_once
 from syncguard.scenario import Scenario
 from syncguard.verifier.properties import PropertySpec, judge, mission_for
 from syncguard.verifier.recoverability import survey, undisturbed_run
 from syncguard.verifier.replay import replay
-from syncguard.verifier.search import (
-    BudgetExceeded,
-    CachingPlanner,
-    SearchCounts,
-    explore,
-    solve_once,
-)
+from syncguard.verifier.search import BudgetExceeded, SearchCounts, explore
 from syncguard.verifier.trace import build_trace
 from syncguard.verifier.verdict import (
     CheckContext,
@@ -104,13 +99,6 @@ def _check_plan(
     return Verdict(ctx, "unknown", f"the solver gave no answer: {result.reason}", cov)
 
 
-def _finish(executor: Executor, state: ExecState) -> ExecState:
-    """The rest of a run with no more disturbances (so a trace shows the whole run)."""
-    while not state.finished:
-        state = executor.step(state, ())
-    return state
-
-
 def _violated(
     ctx: CheckContext,
     scenario: Scenario,
@@ -122,7 +110,7 @@ def _violated(
 ) -> Verdict:
     """The ``violated`` verdict of the run through ``state``, with its trace, once the
     executor has confirmed the trace."""
-    state = _finish(executor, state)
+    state = executor.finish(state)  # no more disturbances: a trace shows the whole run
     trace = build_trace(
         ctx,
         mission,
@@ -185,7 +173,7 @@ def _check_search(
 def _vacuous_reason(mission: Mission, spec: PropertySpec, planner: CachingPlanner) -> str:
     """Why the undisturbed run is vacuous or excluded (the reason to show people)."""
     executor = Executor(mission, planner)
-    state = _finish(executor, executor.init())
+    state = executor.finish(executor.init())
     j = judge(mission, spec, state.records, final=True)
     return j.reason
 

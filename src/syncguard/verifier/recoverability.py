@@ -48,8 +48,7 @@ def recovery_of(record: StepRecord, agent: str) -> int | None:
 def undisturbed_run(executor: Executor) -> list[ExecState]:
     """Every state of the run with no disturbance, from the initial one to the last."""
     states = [executor.init()]
-    while not states[-1].finished:
-        states.append(executor.step(states[-1], ()))
+    executor.finish(states[0], on_step=states.append)
     return states
 
 

@@ -131,10 +131,11 @@ def replay(trace: Trace | TraceData, mission: Mission, sha256: str | None = None
     executor = Executor(m, planner)
     events = trace.events
     try:
-        state = executor.init()
-        while not state.finished and state.step + 1 < len(steps):
-            k = state.step + 1
-            state = executor.step(state, [e for e in events if e.step == k])
+        state = executor.finish(
+            executor.init(),
+            lambda s: [e for e in events if e.step == s.step + 1],
+            until=len(steps) - 1,
+        )
     except (DisturbanceError, TransitionError, PlanError, ModelError, TraceError) as exc:
         return Replay(False, (*problems, f"the executor refused the trace: {exc}"), ())
     problems.extend(planner.problems)

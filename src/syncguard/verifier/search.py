@@ -16,67 +16,9 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 from syncguard.executor import ExecState, Executor
-from syncguard.model import DisturbanceError, DisturbanceEvent, Mission, PlanRequest, PlanResponse
-from syncguard.model.constraints import PlanningProblem
-from syncguard.planner import Infeasible, Result, Solution, SyncPlanner, planning_problem, solve
+from syncguard.model import DisturbanceError, DisturbanceEvent, Mission
+from syncguard.planner.cache import CachingPlanner
 from syncguard.verifier.properties import PENDING, Judgement, PropertySpec, judge
-
-_ANSWERS: dict[tuple[PlanningProblem, int], Solution | Infeasible] = {}
-_ANSWERS_MAX = 50_000
-
-
-def solve_once(problem: PlanningProblem, *, seed: int, timeout_ms: int | None) -> Result:
-    """𝒪's answer to ``problem``, solved once per process.
-
-    𝒪 is a function of its problem (and seed), so the checks of one ``verify`` run — which share
-    a worker process — ask z3 for τ^0 once instead of once per check. Only final answers are
-    kept (an optimal plan, or infeasibility): an answer cut short by a budget depends on the
-    budget, not only on the problem.
-    """
-    key = (problem, seed)
-    found = _ANSWERS.get(key)
-    if found is not None:
-        return found
-    result = solve(problem, seed=seed, timeout_ms=timeout_ms)
-    if isinstance(result, Infeasible) or (isinstance(result, Solution) and result.optimal):
-        if len(_ANSWERS) >= _ANSWERS_MAX:
-            _ANSWERS.clear()
-        _ANSWERS[key] = result
-    return result
-
-
-class CachingPlanner:
-    """A :class:`SyncPlanner` whose answers are cached by planning problem."""
-
-    def __init__(self, mission: Mission, *, timeout_ms: int | None = None) -> None:
-        self.inner = SyncPlanner(mission, timeout_ms=timeout_ms)
-        self.cache: dict[object, PlanResponse] = {}
-        self.hits = 0
-        self.unknown = 0  # calls the solver could not answer
-
-    @property
-    def solver_calls(self) -> int:
-        return len(self.cache)
-
-    def plan(self, request: PlanRequest) -> PlanResponse:
-        key = planning_problem(request)
-        found = self.cache.get(key)
-        if found is not None:
-            self.hits += 1
-            return found
-        problem = planning_problem(request)
-        result = solve_once(
-            problem, seed=self.inner.mission.planner.seed, timeout_ms=self.inner.timeout_ms
-        )
-        if isinstance(result, Solution):
-            response = PlanResponse(result.plan)
-        elif isinstance(result, Infeasible):
-            response = PlanResponse(None, result.explanation(problem))
-        else:
-            self.unknown += 1
-            response = PlanResponse(None, f"solver gave no answer: {result.reason}")
-        self.cache[key] = response
-        return response
 
 
 class BudgetExceeded(Exception):
