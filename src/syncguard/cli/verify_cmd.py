@@ -44,7 +44,6 @@ from syncguard.verifier.report import (
     junit_report,
     sarif_report,
 )
-from syncguard.verifier.verdict import is_status
 
 NEEDS_AGENT = ("sync", "satisfaction")
 NO_AGENT = ("plan", "theorem1", "theorem2")
@@ -73,7 +72,6 @@ class Job:
 
 def spec_of(entry: CheckSpec) -> PropertySpec:
     """The property of a scenario's ``check:`` entry."""
-    assert is_property_name(entry.property), entry.property  # the loader checked it
     return PropertySpec(
         name=entry.property,
         agent=entry.agent,
@@ -82,11 +80,6 @@ def spec_of(entry: CheckSpec) -> PropertySpec:
         max_steps=entry.max_steps,
         until_sync=entry.until_sync,
     )
-
-
-def _expect(entry: CheckSpec) -> Status | None:
-    assert entry.expect is None or is_status(entry.expect), entry.expect  # the loader checked it
-    return entry.expect
 
 
 def file_labels(paths: list[str]) -> list[str]:
@@ -145,9 +138,7 @@ def _jobs(
     if not sc.checks:
         message = "no check: entries to verify (add some, or give --property)"
         return [], [Problem(path, 0, 0, "check", message)]
-    jobs = [
-        Job(index, i, spec_of(c), _expect(c), c.line, c.column) for i, c in enumerate(sc.checks)
-    ]
+    jobs = [Job(index, i, spec_of(c), c.expect, c.line, c.column) for i, c in enumerate(sc.checks)]
     return jobs, []
 
 

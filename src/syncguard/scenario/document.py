@@ -3,15 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
 
 from syncguard.model.mission import Mission
-
-PROPERTIES = ("plan", "theorem1", "sync", "satisfaction", "theorem2", "recoverability")
-EXPECTS = ("holds", "violated", "vacuous", "unknown")
-
-PropertyName = Literal["plan", "theorem1", "sync", "satisfaction", "theorem2", "recoverability"]
-ExpectName = Literal["holds", "violated", "vacuous", "unknown"]
+from syncguard.model.properties import PropertyName, Status
 
 
 @dataclass(frozen=True)
@@ -39,13 +33,13 @@ class CheckSpec:
         1-based position of the entry in the scenario file (for SARIF and messages).
     """
 
-    property: str
+    property: PropertyName
     agent: str | None = None
     from_step: int = 0
     assume: str | None = None
     max_steps: int | None = None
     until_sync: bool = False
-    expect: str | None = None
+    expect: Status | None = None
     line: int = 0
     column: int = 0
 

@@ -12,6 +12,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from syncguard.model.properties import PropertyName, Status
+
 FORMAT = "syncguard/1"
 
 Name = Annotated[str, Field(min_length=1)]
@@ -165,14 +167,10 @@ class DisturbancesSpec(_Strict):
     )
 
 
-Property = Literal["plan", "theorem1", "sync", "satisfaction", "theorem2", "recoverability"]
-Expect = Literal["holds", "violated", "vacuous", "unknown"]
-
-
 class CheckEntrySpec(_Strict):
     """A property to verify and, optionally, the verdict CI expects."""
 
-    property: Property = Field(description="Which property of docs/design.md §5.")
+    property: PropertyName = Field(description="Which property of docs/design.md §5.")
     agent: Name | None = Field(
         None,
         description="The agent (required for sync and satisfaction; optional for "
@@ -190,7 +188,7 @@ class CheckEntrySpec(_Strict):
     until_sync: bool = Field(
         False, description="recoverability: bound n by the steps to the agent's next sync."
     )
-    expect: Expect | None = Field(None, description="Expected verdict (exit 1 if it differs).")
+    expect: Status | None = Field(None, description="Expected verdict (exit 1 if it differs).")
 
 
 class ScenarioSpec(_Strict):

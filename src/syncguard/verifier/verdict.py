@@ -10,25 +10,15 @@ included, so that the same input gives the same bytes.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal, TypeGuard, get_args
+from typing import Any, Literal
 
 from syncguard import __version__
 from syncguard.encodings import z3_version
 from syncguard.model import Mission
 from syncguard.model.mission import Algorithm
+from syncguard.model.properties import STATUSES, Status, is_status
 from syncguard.scenario import Scenario
 from syncguard.verifier.properties import PropertySpec
-
-Status = Literal["holds", "violated", "vacuous", "unknown"]
-"""The four verdict statuses of docs/design.md §5."""
-
-STATUSES: tuple[Status, ...] = get_args(Status)
-
-
-def is_status(text: str) -> TypeGuard[Status]:
-    """Whether ``text`` is one of :data:`STATUSES` (an ``expect`` read from a file)."""
-    return text in STATUSES
-
 
 JsonValue = str | int | float | bool | None | list["JsonValue"] | dict[str, "JsonValue"]
 """A value of a JSON document."""
