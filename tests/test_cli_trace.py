@@ -75,15 +75,16 @@ def test_show_header_table_and_violation(capsys: pytest.CaptureFixture[str], tra
     assert " 4 ✗ │" in out and "✗ VIOLATION" in out
     # the disturbed step: intended → actual, the recovery, the sync mark and the upload
     rec = data["steps"][k]
-    d = rec["disturbances"][0]
-    assert f"disturbed {state_text(d['intended'])} → {state_text(d['actual'])}" in out
-    r = rec["recoveries"][0]
-    assert f"recovers n*={r['n_star']}: " + " ".join(state_text(x) for x in r["path"]) in out
-    assert "U" in rec["synced"] and f"{state_text(rec['realized']['U'])} *" in out
+    typed = load_trace(traces / SYNC).steps
+    d = typed[k].disturbances[0]
+    assert f"disturbed {state_text(d.intended)} → {state_text(d.actual)}" in out
+    r = typed[k].recoveries[0]
+    assert f"recovers n*={r.n_star}: " + " ".join(state_text(x) for x in r.path) in out
+    assert "U" in rec["synced"] and f"{state_text(typed[k].realized['U'])} *" in out
     assert f"uploads ({', '.join(rec['uploads'][0]['sites'])})" in out
     # eigen / belief / plan as held for that step (the intended state), open/confirmed sites
-    held = plan_state(data["steps"][k - 1]["eigen"]["U"], k)
-    assert held == d["intended"]
+    held = plan_state(typed[k - 1].eigen["U"], k)
+    assert held == d.intended
     x = state_text(held)
     assert f"e:{x} b:{x} p:{x}" in out
     first = rec["confirmed"][0]
@@ -110,8 +111,8 @@ def test_show_changes_agent_and_steps(capsys: pytest.CaptureFixture[str], traces
     k = data["violation"]["step"]
     code, out, _ = cli(capsys, "trace", "show", str(traces / RECOVER), "--steps", str(k))
     assert code == 0 and _rows(out) == [k]
-    d = data["steps"][k]["disturbances"][0]
-    assert f"disturbed {state_text(d['intended'])} → {state_text(d['actual'])}" in out
+    d = load_trace(traces / RECOVER).steps[k].disturbances[0]
+    assert f"disturbed {state_text(d.intended)} → {state_text(d.actual)}" in out
     assert f"recovers n*={data['steps'][k]['recoveries'][0]['n_star']}" in out
 
 
@@ -282,7 +283,7 @@ def test_trace_files_must_be_regular_files_exit_2(
 def test_load_trace_types_the_header(traces: Path) -> None:
     trace = load_trace(traces / SYNC)
     data = _load(traces / SYNC)
-    assert trace.data == data
+    assert trace.document == data
     assert trace.scenario.path == data["scenario"]["path"] == str(E1)
     assert trace.scenario.sha256 == data["scenario"]["sha256"]
     assert trace.spec.name == "sync" and trace.spec.agent == data["property"]["agent"]

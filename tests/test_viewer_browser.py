@@ -16,6 +16,7 @@ import pytest
 
 from syncguard.cli.main import run
 from syncguard.cli.trace_cmd import joint_state, plan_state, state_text
+from syncguard.verifier.trace import step_from_data
 
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = [
@@ -107,15 +108,15 @@ def trace_of(path: Path) -> dict[str, Any]:
 
 def expected_row(trace: dict[str, Any], i: int, agent: str) -> dict[str, str]:
     """What the state table says for ``agent`` at record ``i`` (plans as held before it)."""
-    steps = trace["steps"]
+    steps = [step_from_data(s) for s in trace["steps"]]
     rec, held = steps[i], steps[i - 1] if i > 0 else steps[0]
-    k = rec["step"]
+    k = rec.step
     return {
-        "realized": state_text(rec["realized"][agent]),
-        "eigen": state_text(plan_state(held["eigen"].get(agent), k)),
-        "belief": state_text(plan_state(held["beliefs"].get(agent), k)),
-        "plan": state_text(joint_state(held["plan"], agent, k)),
-        "sync": "yes" if agent in rec["synced"] else "no",
+        "realized": state_text(rec.realized[agent]),
+        "eigen": state_text(plan_state(held.eigen.get(agent), k)),
+        "belief": state_text(plan_state(held.beliefs.get(agent), k)),
+        "plan": state_text(joint_state(held.plan, agent, k)),
+        "sync": "yes" if agent in rec.synced else "no",
     }
 
 

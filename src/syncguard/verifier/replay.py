@@ -14,7 +14,6 @@ from typing import Any
 
 from syncguard.executor import Executor, StepRecord, step_data
 from syncguard.model import (
-    AgentState,
     DisturbanceError,
     JointPlan,
     Mission,
@@ -29,31 +28,27 @@ from syncguard.model.constraints import check_solution
 from syncguard.planner import planning_problem
 from syncguard.verifier.properties import PropertySpec, judge, mission_for
 from syncguard.verifier.recoverability import recovery_bound, recovery_of
-from syncguard.verifier.trace import FORMAT, Trace, parse_trace
+from syncguard.verifier.trace import FORMAT, Trace, TraceJointPlan, TraceStep, parse_trace
 from syncguard.verifier.verdict import TraceData
 
 
-def _plan_from(data: dict[str, Any] | None, agents: tuple[str, ...]) -> JointPlan | None:
-    if data is None:
+def _plan_from(plan: TraceJointPlan | None, agents: tuple[str, ...]) -> JointPlan | None:
+    if plan is None:
         return None
-    start = int(data["start"])
-    per_agent = data["agents"]
+    per_agent = plan.agents
     missing = [a for a in agents if a not in per_agent]
     if missing:
         raise TraceError([f"a recorded plan has no states of agent {missing[0]!r}"])
     length = len(per_agent[agents[0]])
-    states = [
-        tuple(AgentState(per_agent[a][j]["node"], per_agent[a][j]["energy"]) for a in agents)
-        for j in range(length)
-    ]
-    return JointPlan.from_states(start, agents, states)
+    states = [tuple(per_agent[a][j] for a in agents) for j in range(length)]
+    return JointPlan.from_states(plan.start, agents, states)
 
 
 class ReplayPlanner:
     """Answers each planner call with the plan the trace recorded for that step, after
     checking that plan against the call's planning problem (Φ, Ψ, Ξ)."""
 
-    def __init__(self, mission: Mission, steps: list[dict[str, Any]]) -> None:
+    def __init__(self, mission: Mission, steps: Sequence[TraceStep]) -> None:
         self.mission = mission
         self.steps = steps
         self.problems: list[str] = []
@@ -63,18 +58,18 @@ class ReplayPlanner:
         if k >= len(self.steps):
             self.problems.append(f"step {k}: the trace has no record of this planner call")
             return PlanResponse(None, "not in trace")
-        planner = self.steps[k]["planner"]
-        if not planner["called"]:
+        record = self.steps[k]
+        if not record.planner_called:
             self.problems.append(f"step {k}: the executor called the planner; the trace did not")
-        if not planner["plan_found"]:
-            return PlanResponse(None, planner.get("explanation"))
-        plan = _plan_from(self.steps[k]["plan"], self.mission.agent_names)
+        if not record.plan_found:
+            return PlanResponse(None, record.explanation)
+        plan = _plan_from(record.plan, self.mission.agent_names)
         assert plan is not None
         try:
             check_solution(planning_problem(request), plan)
         except PlanError as exc:
             self.problems.append(f"step {k}: the recorded plan does not answer its problem: {exc}")
-        return PlanResponse(plan, planner.get("explanation"))
+        return PlanResponse(plan, record.explanation)
 
 
 @dataclass(frozen=True)
@@ -126,8 +121,9 @@ def replay(trace: Trace | TraceData, mission: Mission, sha256: str | None = None
             ),
             (),
         )
-    steps = trace.steps
-    planner = ReplayPlanner(m, steps)
+    steps = trace.document["steps"]
+    assert isinstance(steps, list)  # the schema says array
+    planner = ReplayPlanner(m, trace.steps)
     executor = Executor(m, planner)
     events = trace.events
     try:
@@ -145,7 +141,7 @@ def replay(trace: Trace | TraceData, mission: Mission, sha256: str | None = None
     for rec, recorded in zip(records, steps, strict=False):
         if _normal(step_data(m, rec)) != _normal(recorded):
             problems.append(f"step {rec.step}: the replayed record differs from the trace")
-    violation = rejudge(m, trace.spec, records, trace.data["violation"])
+    violation = rejudge(m, trace.spec, records, trace.violation.to_data())
     if violation is not None:
         problems.append(violation)
     return Replay(not problems, tuple(problems), records)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import stat
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
 from importlib import resources
@@ -22,7 +23,7 @@ import jsonschema
 from syncguard import __version__
 from syncguard.encodings import z3_version
 from syncguard.executor import StepRecord, step_data
-from syncguard.model import DisturbanceEvent, Mission, TraceError
+from syncguard.model import AgentState, DisturbanceEvent, Mission, TraceError
 from syncguard.model.mission import Algorithm, Objective
 from syncguard.verifier.properties import PropertySpec
 from syncguard.verifier.verdict import CheckContext, Coverage, TraceData, Violation
@@ -140,11 +141,126 @@ class TracePlanner:
 
 
 @dataclass(frozen=True)
-class Trace:
-    """A schema-checked ``syncguard-trace/1`` trace: the typed header fields, and ``data``,
-    the document itself (for the step records and the renderers)."""
+class TracePlan:
+    """An agent plan as a trace records it: ``states[j]`` is the state at step ``start + j``
+    (the format allows an empty one, which :class:`~syncguard.model.AgentPlan` does not)."""
 
-    data: TraceData
+    start: int
+    states: tuple[AgentState, ...]
+
+    def at(self, step: int) -> AgentState | None:
+        """The state at ``step``, or ``None`` outside the plan."""
+        j = step - self.start
+        return self.states[j] if 0 <= j < len(self.states) else None
+
+
+@dataclass(frozen=True)
+class TraceJointPlan:
+    """The planner's plan as a trace records it: from ``start``, each agent's states (the
+    format allows ragged or missing agents, which :class:`~syncguard.model.JointPlan` does
+    not)."""
+
+    start: int
+    agents: Mapping[str, tuple[AgentState, ...]]
+
+    def project(self, agent: str) -> TracePlan:
+        """``agent``'s plan (empty when the plan has none of its states)."""
+        return TracePlan(self.start, self.agents.get(agent, ()))
+
+
+@dataclass(frozen=True)
+class TraceDisturbance:
+    """A disturbance at a step: ``agent`` meant to reach ``intended``, ended at ``actual``."""
+
+    agent: str
+    intended: AgentState
+    actual: AgentState
+
+
+@dataclass(frozen=True)
+class TraceRecovery:
+    """A recovery: ``agent`` rejoins its plan within ``n_star`` steps along ``path``."""
+
+    agent: str
+    n_star: int
+    path: tuple[AgentState, ...]
+
+
+@dataclass(frozen=True)
+class TraceLost:
+    """An agent (``None``: the team) lost at a step, and why."""
+
+    agent: str | None
+    reason: str
+
+
+@dataclass(frozen=True)
+class TraceUpload:
+    """An upload: ``agent`` reports ``sites`` (visited since its last sync)."""
+
+    agent: str
+    sites: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class TraceVisit:
+    """``agent`` satisfied ``site``."""
+
+    site: str
+    agent: str
+
+
+@dataclass(frozen=True)
+class TraceStep:
+    """One step record of a trace, decoded: realized states, syncs, disturbances, recoveries,
+    uploads, site visits, the sites open and confirmed, the planner call, and the plans held
+    (eigen, belief, planner) from this step on."""
+
+    step: int
+    realized: Mapping[str, AgentState]
+    synced: tuple[str, ...]
+    disturbances: tuple[TraceDisturbance, ...]
+    recoveries: tuple[TraceRecovery, ...]
+    unrecoverable: tuple[str, ...]
+    lost: tuple[TraceLost, ...]
+    uploads: tuple[TraceUpload, ...]
+    satisfied: tuple[TraceVisit, ...]
+    confirmed: tuple[str, ...]
+    working_set: tuple[str, ...]
+    planner_called: bool
+    plan_found: bool
+    explanation: str | None
+    delivered: tuple[str, ...]
+    plan: TraceJointPlan | None
+    eigen: Mapping[str, TracePlan | None]
+    beliefs: Mapping[str, TracePlan | None]
+
+
+@dataclass(frozen=True)
+class TraceAbort:
+    """An abort of the run: at ``step``, ``agent`` (``None``: the team), why."""
+
+    step: int
+    agent: str | None
+    reason: str
+
+
+@dataclass(frozen=True)
+class TraceOutcome:
+    """The run's outcome: task time (``None``: the task was not done) and its aborts."""
+
+    task_time: int | None
+    aborted: bool
+    aborts: tuple[TraceAbort, ...]
+
+
+@dataclass(frozen=True)
+class Trace:
+    """A schema-checked ``syncguard-trace/1`` trace, decoded: the header fields, the step
+    records and the outcome as values; ``document`` is the JSON as read, for the renderers
+    that embed it and for replay's comparison of records."""
+
+    document: Mapping[str, object]
     scenario: TraceScenario
     spec: PropertySpec
     status: str
@@ -154,12 +270,60 @@ class Trace:
     planner: TracePlanner
     agents: tuple[str, ...]
     events: tuple[DisturbanceEvent, ...]
+    steps: tuple[TraceStep, ...]
+    outcome: TraceOutcome
 
-    @property
-    def steps(self) -> list[dict[str, Any]]:
-        """The step records, as the trace holds them."""
-        steps: list[dict[str, Any]] = self.data["steps"]
-        return steps
+
+def _state(data: Any) -> AgentState:
+    return AgentState(data["node"], data["energy"])
+
+
+def _states(data: Any) -> tuple[AgentState, ...]:
+    return tuple(_state(s) for s in data)
+
+
+def _plan(data: Any) -> TracePlan | None:
+    return None if data is None else TracePlan(data["start"], _states(data["states"]))
+
+
+def step_from_data(data: Any) -> TraceStep:
+    """One (schema-checked) step record, decoded: a trace's or a run record's."""
+    planner, plan = data["planner"], data["plan"]
+    return TraceStep(
+        step=data["step"],
+        realized={a: _state(x) for a, x in data["realized"].items()},
+        synced=tuple(data["synced"]),
+        disturbances=tuple(
+            TraceDisturbance(d["agent"], _state(d["intended"]), _state(d["actual"]))
+            for d in data["disturbances"]
+        ),
+        recoveries=tuple(
+            TraceRecovery(r["agent"], r["n_star"], _states(r["path"])) for r in data["recoveries"]
+        ),
+        unrecoverable=tuple(data["unrecoverable"]),
+        lost=tuple(TraceLost(x["agent"], x["reason"]) for x in data["lost"]),
+        uploads=tuple(TraceUpload(u["agent"], tuple(u["sites"])) for u in data["uploads"]),
+        satisfied=tuple(TraceVisit(s["site"], s["agent"]) for s in data["satisfied"]),
+        confirmed=tuple(data["confirmed"]),
+        working_set=tuple(data["working_set"]),
+        planner_called=planner["called"],
+        plan_found=planner["plan_found"],
+        explanation=planner["explanation"],
+        delivered=tuple(planner["delivered"]),
+        plan=None
+        if plan is None
+        else TraceJointPlan(plan["start"], {a: _states(s) for a, s in plan["agents"].items()}),
+        eigen={a: _plan(p) for a, p in data["eigen"].items()},
+        beliefs={a: _plan(p) for a, p in data["beliefs"].items()},
+    )
+
+
+def _outcome(data: Any) -> TraceOutcome:
+    return TraceOutcome(
+        data["task_time"],
+        data["aborted"],
+        tuple(TraceAbort(a["step"], a["agent"], a["reason"]) for a in data["aborts"]),
+    )
 
 
 def _json_path(parts: Any) -> str:
@@ -262,7 +426,7 @@ def parse_trace(data: Any, path: str = "<trace>") -> Trace:
     assert isinstance(data, dict)  # the schema says object
     sc, planner, v = data["scenario"], data["planner"], data["violation"]
     return Trace(
-        data=data,
+        document=data,
         scenario=TraceScenario(sc["path"], sc["sha256"], sc["name"]),
         spec=spec_from_data(data["property"]),
         status=data["verdict"]["status"],
@@ -275,6 +439,8 @@ def parse_trace(data: Any, path: str = "<trace>") -> Trace:
             DisturbanceEvent(e["step"], e["agent"], e.get("to"), e.get("energy_loss", 0))
             for e in data["disturbances"]
         ),
+        steps=tuple(step_from_data(r) for r in data["steps"]),
+        outcome=_outcome(data["outcome"]),
     )
 
 
@@ -294,8 +460,18 @@ __all__ = [
     "FORMAT",
     "MAX_TRACE_BYTES",
     "Trace",
+    "TraceAbort",
+    "TraceDisturbance",
+    "TraceJointPlan",
+    "TraceLost",
+    "TraceOutcome",
+    "TracePlan",
     "TracePlanner",
+    "TraceRecovery",
     "TraceScenario",
+    "TraceStep",
+    "TraceUpload",
+    "TraceVisit",
     "build_trace",
     "check_schema",
     "check_steps",
@@ -305,5 +481,6 @@ __all__ = [
     "read_json",
     "spec_data",
     "spec_from_data",
+    "step_from_data",
     "trace_schema",
 ]

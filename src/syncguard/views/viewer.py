@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from collections.abc import Mapping
 from importlib import resources
 from typing import Any
 
@@ -171,7 +172,9 @@ def view_data(
     """Everything the page shows, as JSON-ready data, for a trace of
     :func:`~syncguard.verifier.trace.load_trace` or a (schema-checked) run record."""
     trace = source_data if isinstance(source_data, Trace) else None
-    data = source_data.data if isinstance(source_data, Trace) else source_data
+    data: Mapping[str, Any] = (
+        source_data.document if isinstance(source_data, Trace) else source_data
+    )
     run = trace is None
     steps: list[dict[str, Any]] = data["steps"]
     agents: list[str] = list(data["agents"])
