@@ -22,7 +22,7 @@ import jsonschema
 
 from syncguard import __version__
 from syncguard.encodings import z3_version
-from syncguard.executor import StepRecord, step_data
+from syncguard.executor import Abort, Outcome, StepRecord, step_data
 from syncguard.model import AgentState, DisturbanceEvent, Mission, TraceError
 from syncguard.model.mission import Algorithm, Objective
 from syncguard.verifier.properties import PropertySpec
@@ -187,14 +187,6 @@ class TraceRecovery:
 
 
 @dataclass(frozen=True)
-class TraceLost:
-    """An agent (``None``: the team) lost at a step, and why."""
-
-    agent: str | None
-    reason: str
-
-
-@dataclass(frozen=True)
 class TraceUpload:
     """An upload: ``agent`` reports ``sites`` (visited since its last sync)."""
 
@@ -222,7 +214,7 @@ class TraceStep:
     disturbances: tuple[TraceDisturbance, ...]
     recoveries: tuple[TraceRecovery, ...]
     unrecoverable: tuple[str, ...]
-    lost: tuple[TraceLost, ...]
+    lost: tuple[Abort, ...]
     uploads: tuple[TraceUpload, ...]
     satisfied: tuple[TraceVisit, ...]
     confirmed: tuple[str, ...]
@@ -234,24 +226,6 @@ class TraceStep:
     plan: TraceJointPlan | None
     eigen: Mapping[str, TracePlan | None]
     beliefs: Mapping[str, TracePlan | None]
-
-
-@dataclass(frozen=True)
-class TraceAbort:
-    """An abort of the run: at ``step``, ``agent`` (``None``: the team), why."""
-
-    step: int
-    agent: str | None
-    reason: str
-
-
-@dataclass(frozen=True)
-class TraceOutcome:
-    """The run's outcome: task time (``None``: the task was not done) and its aborts."""
-
-    task_time: int | None
-    aborted: bool
-    aborts: tuple[TraceAbort, ...]
 
 
 @dataclass(frozen=True)
@@ -271,7 +245,7 @@ class Trace:
     agents: tuple[str, ...]
     events: tuple[DisturbanceEvent, ...]
     steps: tuple[TraceStep, ...]
-    outcome: TraceOutcome
+    outcome: Outcome
 
 
 def _state(data: Any) -> AgentState:
@@ -301,7 +275,7 @@ def step_from_data(data: Any) -> TraceStep:
             TraceRecovery(r["agent"], r["n_star"], _states(r["path"])) for r in data["recoveries"]
         ),
         unrecoverable=tuple(data["unrecoverable"]),
-        lost=tuple(TraceLost(x["agent"], x["reason"]) for x in data["lost"]),
+        lost=tuple(Abort(data["step"], x["agent"], x["reason"]) for x in data["lost"]),
         uploads=tuple(TraceUpload(u["agent"], tuple(u["sites"])) for u in data["uploads"]),
         satisfied=tuple(TraceVisit(s["site"], s["agent"]) for s in data["satisfied"]),
         confirmed=tuple(data["confirmed"]),
@@ -318,11 +292,11 @@ def step_from_data(data: Any) -> TraceStep:
     )
 
 
-def _outcome(data: Any) -> TraceOutcome:
-    return TraceOutcome(
+def _outcome(data: Any) -> Outcome:
+    # ``aborted`` in the file is derived from ``aborts`` (Outcome.aborted); replay checks it
+    return Outcome(
         data["task_time"],
-        data["aborted"],
-        tuple(TraceAbort(a["step"], a["agent"], a["reason"]) for a in data["aborts"]),
+        tuple(Abort(a["step"], a["agent"], a["reason"]) for a in data["aborts"]),
     )
 
 
@@ -460,11 +434,8 @@ __all__ = [
     "FORMAT",
     "MAX_TRACE_BYTES",
     "Trace",
-    "TraceAbort",
     "TraceDisturbance",
     "TraceJointPlan",
-    "TraceLost",
-    "TraceOutcome",
     "TracePlan",
     "TracePlanner",
     "TraceRecovery",
