@@ -11,7 +11,8 @@ from typing import Any
 import pytest
 
 from syncguard.cli.main import run
-from syncguard.cli.trace_cmd import parse_steps, plan_state, state_text
+from syncguard.cli.trace_cmd import parse_steps
+from syncguard.views.trace_table import plan_state, state_text
 from syncguard.model import TraceError
 from syncguard.verifier import load_trace
 
@@ -75,15 +76,16 @@ def test_show_header_table_and_violation(capsys: pytest.CaptureFixture[str], tra
     assert " 4 ✗ │" in out and "✗ VIOLATION" in out
     # the disturbed step: intended → actual, the recovery, the sync mark and the upload
     rec = data["steps"][k]
-    typed = load_trace(traces / SYNC).steps
+    trace = load_trace(traces / SYNC)
+    typed, u = trace.records, trace.agents.index("U")
     d = typed[k].disturbances[0]
     assert f"disturbed {state_text(d.intended)} → {state_text(d.actual)}" in out
     r = typed[k].recoveries[0]
     assert f"recovers n*={r.n_star}: " + " ".join(state_text(x) for x in r.path) in out
-    assert "U" in rec["synced"] and f"{state_text(typed[k].realized['U'])} *" in out
+    assert "U" in rec["synced"] and f"{state_text(typed[k].realized[u])} *" in out
     assert f"uploads ({', '.join(rec['uploads'][0]['sites'])})" in out
     # eigen / belief / plan as held for that step (the intended state), open/confirmed sites
-    held = plan_state(typed[k - 1].eigen["U"], k)
+    held = plan_state(typed[k - 1].eigen[u], k)
     assert held == d.intended
     x = state_text(held)
     assert f"e:{x} b:{x} p:{x}" in out
@@ -111,7 +113,7 @@ def test_show_changes_agent_and_steps(capsys: pytest.CaptureFixture[str], traces
     k = data["violation"]["step"]
     code, out, _ = cli(capsys, "trace", "show", str(traces / RECOVER), "--steps", str(k))
     assert code == 0 and _rows(out) == [k]
-    d = load_trace(traces / RECOVER).steps[k].disturbances[0]
+    d = load_trace(traces / RECOVER).records[k].disturbances[0]
     assert f"disturbed {state_text(d.intended)} → {state_text(d.actual)}" in out
     assert f"recovers n*={data['steps'][k]['recoveries'][0]['n_star']}" in out
 
@@ -225,11 +227,73 @@ def test_replay_of_a_tampered_trace_exits_1(
     problems = [line.strip() for line in out.splitlines()[1:]]
     assert problems
     if how == "realized node":
-        assert "step 2: the replayed record differs from the trace" in problems
+        assert "step 2: the replayed record differs from the trace (realized)" in problems
     if how == "violation step":
         assert any("not as claimed" in p for p in problems)
     if how == "sha256":
         assert any("SHA-256 differs" in p for p in problems)
+
+
+HEADER_TAMPERS: dict[str, tuple[tuple[str, ...], object, str]] = {
+    # what is changed: (JSON path, new value, a word of the problem replay reports)
+    "seed": (("seed",), 12345, "seed"),
+    "horizon": (("horizon",), 7, "horizon"),
+    "algorithm": (("planner", "algorithm"), "alg1", "planner"),
+    "objective": (("planner", "objective"), "energy", "planner"),
+    "replan_every": (("planner", "replan_every"), 2, "planner"),
+    "mission name": (("scenario", "name"), "another", "mission"),
+    "status": (("verdict", "status"), "holds", "verdict"),
+    "bound": (("verdict", "bound", "envelope", "radius"), 5, "bound"),
+    "property agent": (("property", "agent"), "V", "agent"),
+    "property from": (("property", "from"), 5, "violat"),
+    "violation agent": (("violation", "agent"), None, "not as claimed"),
+    "violation what": (("violation", "what"), "made up", "not as claimed"),
+    "task time": (("outcome", "task_time"), 3, "outcome"),
+}
+
+
+@pytest.mark.parametrize("how", sorted(HEADER_TAMPERS))
+def test_replay_rederives_every_header_field(
+    capsys: pytest.CaptureFixture[str], traces: Path, tmp_path: Path, how: str
+) -> None:
+    """A confirmed trace means every header field was re-derived from the scenario and the
+    property and matched; a changed one is reported, never confirmed."""
+    path, value, word = HEADER_TAMPERS[how]
+    data = _load(traces / SYNC)
+    node = data
+    for key in path[:-1]:
+        node = node[key]
+    assert node[path[-1]] != value
+    node[path[-1]] = value
+    tampered = _write(tmp_path / "tampered.json", data)
+    code, out, err = cli(capsys, "trace", "replay", str(tampered), "--scenario", str(E1))
+    assert code in (1, 2), out + err
+    assert ": confirmed (" not in out
+    assert word in out + err, out + err
+
+
+def test_replay_refuses_agents_in_another_order(
+    capsys: pytest.CaptureFixture[str], traces: Path, tmp_path: Path
+) -> None:
+    data = _load(traces / RECOVER)
+    assert len(data["agents"]) > 1
+    data["agents"].reverse()
+    tampered = _write(tmp_path / "tampered.json", data)
+    code, out, err = cli(capsys, "trace", "replay", str(tampered), "--scenario", str(DESIGN))
+    assert code == 1, out + err
+    assert "the trace's agents" in out and "are not the scenario's" in out
+
+
+def test_replay_refuses_an_aborted_flag_that_contradicts_the_aborts(
+    capsys: pytest.CaptureFixture[str], traces: Path, tmp_path: Path
+) -> None:
+    data = _load(traces / SYNC)
+    assert data["outcome"]["aborts"] == [] and data["outcome"]["aborted"] is False
+    data["outcome"]["aborted"] = True
+    tampered = _write(tmp_path / "tampered.json", data)
+    code, _, err = cli(capsys, "trace", "replay", str(tampered), "--scenario", str(E1))
+    assert code == 2
+    assert "outcome.aborted: is true, but the outcome lists 0 abort(s)" in err
 
 
 def test_show_a_plan_violation_at_step_0(
@@ -283,7 +347,7 @@ def test_trace_files_must_be_regular_files_exit_2(
 def test_load_trace_types_the_header(traces: Path) -> None:
     trace = load_trace(traces / SYNC)
     data = _load(traces / SYNC)
-    assert trace.document == data
+    assert trace.to_data() == data  # decoding loses nothing
     assert trace.scenario.path == data["scenario"]["path"] == str(E1)
     assert trace.scenario.sha256 == data["scenario"]["sha256"]
     assert trace.spec.name == "sync" and trace.spec.agent == data["property"]["agent"]

@@ -61,7 +61,7 @@ def traces() -> list[dict[str, Any]]:
         verdict = check(load_scenario(path), spec)
         assert verdict.status == "violated", (path, spec)
         assert verdict.trace is not None
-        out.append(json.loads(json.dumps(verdict.trace)))
+        out.append(json.loads(json.dumps(verdict.trace.to_data())))
     return out
 
 

@@ -31,7 +31,7 @@ from syncguard.scenario import load_scenario
 from syncguard.verifier import PropertySpec, check
 spec = PropertySpec(**json.loads(sys.argv[2]))
 v = check(load_scenario(sys.argv[1]), spec)
-print(json.dumps({"data": v.to_data(), "trace": v.trace}, sort_keys=True))
+print(json.dumps({"data": v.to_data(), "trace": v.trace and v.trace.to_data()}, sort_keys=True))
 """
 
 
@@ -50,7 +50,8 @@ def _spec_args(spec: PropertySpec) -> str:
 
 def _bytes(path: Path, spec: PropertySpec) -> str:
     v = check(load_scenario(path), spec)
-    return json.dumps({"data": v.to_data(), "trace": v.trace}, sort_keys=True)
+    trace = None if v.trace is None else v.trace.to_data()
+    return json.dumps({"data": v.to_data(), "trace": trace}, sort_keys=True)
 
 
 @pytest.mark.parametrize("name,spec", CASES, ids=[f"{n}-{s.label()}" for n, s in CASES])

@@ -15,8 +15,8 @@ from typing import Any
 import pytest
 
 from syncguard.cli.main import run
-from syncguard.cli.trace_cmd import joint_state, plan_state, state_text
-from syncguard.verifier.trace import step_from_data
+from syncguard.views.trace_table import joint_state, plan_state, state_text
+from syncguard.verifier.trace import records_from_data
 
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = [
@@ -108,13 +108,14 @@ def trace_of(path: Path) -> dict[str, Any]:
 
 def expected_row(trace: dict[str, Any], i: int, agent: str) -> dict[str, str]:
     """What the state table says for ``agent`` at record ``i`` (plans as held before it)."""
-    steps = [step_from_data(s) for s in trace["steps"]]
+    agents = tuple(trace["agents"])
+    steps = records_from_data(trace["steps"], agents)
     rec, held = steps[i], steps[i - 1] if i > 0 else steps[0]
-    k = rec.step
+    k, index = rec.step, agents.index(agent)
     return {
-        "realized": state_text(rec.realized[agent]),
-        "eigen": state_text(plan_state(held.eigen.get(agent), k)),
-        "belief": state_text(plan_state(held.beliefs.get(agent), k)),
+        "realized": state_text(rec.realized[index]),
+        "eigen": state_text(plan_state(held.eigen[index], k)),
+        "belief": state_text(plan_state(held.beliefs[index], k)),
         "plan": state_text(joint_state(held.plan, agent, k)),
         "sync": "yes" if agent in rec.synced else "no",
     }

@@ -9,31 +9,19 @@ through the reference executor and exits 0 only when it is confirmed.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.table import Table
-from rich.text import Text
 
 from syncguard.cli import helptext, output
 from syncguard.cli.common import load_or_exit, render_or_exit, write_file
 from syncguard.cli.exit_codes import BAD_INPUT, OK, VIOLATED
-from syncguard.model import AgentState, TraceError
+from syncguard.model import TraceError
 from syncguard.verifier import replay, trace_schema
-from syncguard.verifier.trace import (
-    Trace,
-    TraceJointPlan,
-    TracePlan,
-    TraceStep,
-    check_schema,
-    load_trace,
-    parse_trace,
-    read_json,
-)
-from syncguard.verifier.verdict import Violation
+from syncguard.verifier.trace import Trace, check_schema, load_trace, parse_trace, read_json
+from syncguard.views.trace_table import header_lines, trace_table, violation_place
 
 
 def _bad_trace(exc: TraceError) -> typer.Exit:
@@ -52,135 +40,6 @@ def read_trace(path: str) -> Trace:
 
 
 # -- show -------------------------------------------------------------------------------------
-
-
-def state_text(state: AgentState | None) -> str:
-    return "-" if state is None else str(state)
-
-
-def plan_state(plan: TracePlan | None, k: int) -> AgentState | None:
-    """An agent plan's state at step ``k`` (``None``: no plan, or outside it)."""
-    return None if plan is None else plan.at(k)
-
-
-def joint_state(plan: TraceJointPlan | None, agent: str, k: int) -> AgentState | None:
-    """A joint plan's state of ``agent`` at step ``k``."""
-    return None if plan is None else plan.project(agent).at(k)
-
-
-def _held(steps: Sequence[TraceStep], i: int) -> TraceStep:
-    """The record whose plans were held for step ``i``: the one before (step 0: itself)."""
-    return steps[i - 1] if i > 0 else steps[0]
-
-
-def agent_events(steps: Sequence[TraceStep], i: int, agent: str) -> list[str]:
-    """What happened to ``agent`` at step record ``i``, in words."""
-    rec = steps[i]
-    k = rec.step
-    events = []
-    for d in rec.disturbances:
-        if d.agent == agent:
-            events.append(f"disturbed {state_text(d.intended)} → {state_text(d.actual)}")
-    for r in rec.recoveries:
-        if r.agent == agent:
-            path = " ".join(state_text(s) for s in r.path)
-            events.append(f"recovers n*={r.n_star}: {path}")
-    if agent in rec.unrecoverable:
-        events.append("unrecoverable")
-    for lost in rec.lost:
-        if lost.agent == agent:
-            events.append(f"LOST: {lost.reason}")
-    for u in rec.uploads:
-        if u.agent == agent and (u.sites or k == 0 or _sync_event(steps, i, agent)):
-            sites = ", ".join(u.sites) or "no sites"
-            events.append(f"uploads ({sites})")
-    for s in rec.satisfied:
-        if s.agent == agent:
-            events.append(f"visits {s.site}")
-    if agent in rec.delivered and _plan_changed(steps, i, agent):
-        events.append("receives a new plan")
-    return events
-
-
-def _sync_event(steps: Sequence[TraceStep], i: int, agent: str) -> bool:
-    """``agent`` syncs at record ``i`` and was not in sync at the record before."""
-    if agent not in steps[i].synced:
-        return False
-    return i == 0 or agent not in steps[i - 1].synced
-
-
-def _plan_changed(steps: Sequence[TraceStep], i: int, agent: str) -> bool:
-    """The agent's eigen plan from this step on differs from the one it held before."""
-    if i == 0:
-        return steps[0].eigen.get(agent) is not None
-    k = steps[i].step
-    new, old = steps[i].eigen.get(agent), steps[i - 1].eigen.get(agent)
-    if new is None or old is None:
-        return new is not old
-    horizon = k + len(new.states)
-    return [new.at(t) for t in range(k, horizon)] != [old.at(t) for t in range(k, horizon)]
-
-
-def team_events(steps: Sequence[TraceStep], i: int) -> list[str]:
-    rec = steps[i]
-    events = []
-    confirmed_before = set(steps[i - 1].confirmed) if i > 0 else set()
-    new = [s for s in rec.confirmed if s not in confirmed_before]
-    if new:
-        events.append(f"confirmed +{', '.join(new)}")
-    if rec.planner_called and not rec.plan_found:
-        events.append(f"no plan: {rec.explanation or 'the planner gave no explanation'}")
-    return events
-
-
-def changed(
-    steps: Sequence[TraceStep], i: int, agents: list[str], violation_step: int | None
-) -> bool:
-    """Whether anything happened at record ``i`` (for ``--changes``)."""
-    rec = steps[i]
-    if i == 0 or rec.step == violation_step or team_events(steps, i):
-        return True
-    return any(agent_events(steps, i, a) or _sync_event(steps, i, a) for a in agents)
-
-
-def agent_cell(steps: Sequence[TraceStep], i: int, agent: str, violation: Violation) -> Text:
-    rec = steps[i]
-    k = rec.step
-    held = _held(steps, i)
-    realized = rec.realized[agent]
-    eigen = plan_state(held.eigen.get(agent), k)
-    belief = plan_state(held.beliefs.get(agent), k)
-    plan = joint_state(held.plan, agent, k)
-    text = Text()
-    off = eigen is not None and eigen != realized
-    text.append(state_text(realized), style="bold red" if off else "bold")
-    if agent in rec.synced:
-        text.append(" *", style="green")
-    text.append("\n")
-    for tag, value in (("e", eigen), ("b", belief), ("p", plan)):
-        if tag != "e":
-            text.append(" ")
-        style = "dim" if value == realized else "yellow"
-        text.append(f"{tag}:{state_text(value)}", style=style)
-    for event in agent_events(steps, i, agent):
-        text.append("\n" + event, style="cyan")
-    if violation.step == k and violation.agent == agent:
-        text.append("\n✗ VIOLATION", style="bold red")
-    return text
-
-
-def sites_cell(steps: Sequence[TraceStep], i: int, violation: Violation) -> Text:
-    rec = steps[i]
-    text = Text()
-    text.append("open: " + (", ".join(rec.working_set) or "-"))
-    text.append("\nconfirmed: " + (", ".join(rec.confirmed) or "-"))
-    if not rec.planner_called:
-        text.append("\nplanner: not called", style="dim")
-    for event in team_events(steps, i):
-        text.append("\n" + event, style="cyan")
-    if violation.step == rec.step and violation.agent is None:
-        text.append("\n✗ VIOLATION", style="bold red")
-    return text
 
 
 def parse_steps(value: str | None, last: int) -> tuple[int, int]:
@@ -205,47 +64,6 @@ def parse_steps(value: str | None, last: int) -> tuple[int, int]:
 def _bad(message: str) -> typer.Exit:
     output.stderr().print(message, markup=False)
     return typer.Exit(BAD_INPUT)
-
-
-def violation_place(violation: Violation) -> str:
-    """``at step 4, agent U``; a violation of no single step (the plan property) is ``at the
-    start``, so that no ``None`` reaches the reader."""
-    step = violation.step
-    where = "at the start" if step is None else f"at step {step}"
-    return where + (f", agent {violation.agent}" if violation.agent else "")
-
-
-def header_lines(trace: Trace, trace_file: str) -> list[str]:
-    sc = trace.scenario
-    v = trace.violation
-    planner = trace.planner
-    where = violation_place(v)
-    lines = [
-        f"trace {trace_file}: scenario {sc.path} ({sc.name}, sha256 {sc.sha256[:12]}…)",
-        f"property: {trace.spec.label()}; verdict: {trace.status} "
-        f"(planner {planner.algorithm}, {planner.objective}, seed {trace.seed}, "
-        f"horizon {trace.horizon})",
-        f"violation {where}: {v.what}",
-    ]
-    if trace.events:
-        parts = []
-        for e in trace.events:
-            change = [f"to {e.to}"] if e.to else []
-            if e.energy_loss:
-                change.append(f"energy -{e.energy_loss}")
-            parts.append(f"step {e.step} {e.agent} {' '.join(change)}")
-        lines.append("disturbances: " + "; ".join(parts))
-    else:
-        lines.append("disturbances: none")
-    out = trace.outcome
-    task = "task time " + str(out.task_time) if out.task_time is not None else "task not done"
-    aborts = "; ".join(f"step {a.step}: {a.reason}" for a in out.aborts)
-    lines.append(f"outcome: {task}" + (f"; aborts: {aborts}" if aborts else ""))
-    lines.append(
-        "legend: node/e<energy>; * in sync; e: b: p: the agent's eigen plan, the planner's "
-        "belief of it and the planner's plan for that step (as held before it)"
-    )
-    return lines
 
 
 SHOW_EXAMPLE = """\b
@@ -306,34 +124,15 @@ def show(
         if unknown:
             raise _bad(f"--agent: unknown agent {unknown[0]!r} (agents: {', '.join(names)})")
         names = [a for a in names if a in agents]
-    steps = trace.steps
-    first, last = parse_steps(steps_opt, steps[-1].step)
-    violation = trace.violation
+    first, last = parse_steps(steps_opt, trace.records[-1].step)
     out = output.stdout()
     if not out.is_terminal:
         out = Console(soft_wrap=True, highlight=False, width=100_000)
     for line in header_lines(trace, trace_file):
         out.print(line, markup=False)
-    table = Table(show_lines=True)
-    table.add_column("step", justify="right")
-    for name in names:
-        table.add_column(name)
-    table.add_column("sites / planner")
-    shown = 0
-    for i, rec in enumerate(steps):
-        k = rec.step
-        if not first <= k <= last:
-            continue
-        if changes and not changed(steps, i, names, violation.step):
-            continue
-        mark = Text(str(k))
-        if violation.step == k:
-            mark.append(" ✗", style="bold red")
-        cells = [agent_cell(steps, i, a, violation) for a in names]
-        table.add_row(mark, *cells, sites_cell(steps, i, violation))
-        shown += 1
+    table, shown = trace_table(trace, names, first, last, changes=changes)
     out.print(table)
-    out.print(f"{shown} of {len(steps)} step(s) shown", markup=False)
+    out.print(f"{shown} of {len(trace.records)} step(s) shown", markup=False)
     raise typer.Exit(OK)
 
 
@@ -444,7 +243,7 @@ def replay_command(
     problems = list(result.problems)
     if result.confirmed:
         out.print(
-            f"{trace_file}: confirmed ({len(trace.steps)} steps replayed against {path}; "
+            f"{trace_file}: confirmed ({len(trace.records)} steps replayed against {path}; "
             f"violation {violation_place(trace.violation)}: {trace.violation.what})",
             markup=False,
         )
@@ -526,7 +325,7 @@ def render_command(
             check_schema(trace_file, data, viewer.run_record_schema(trace_schema()))
         else:
             trace = parse_trace(data, trace_file)
-            data = trace.document
+            data = trace.to_data()
     except TraceError as exc:
         raise _bad_trace(exc) from None
     if suffix != ".html":

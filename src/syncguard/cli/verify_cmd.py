@@ -44,6 +44,7 @@ from syncguard.verifier.report import (
     junit_report,
     sarif_report,
 )
+from syncguard.verifier.trace import Trace
 
 NEEDS_AGENT = ("sync", "satisfaction")
 NO_AGENT = ("plan", "theorem1", "theorem2")
@@ -318,12 +319,12 @@ def verify(
     raise typer.Exit(exit_code(file_results))
 
 
-def _write_trace(directory: Path, path: str, trace: dict[str, object]) -> None:
+def _write_trace(directory: Path, path: str, trace: Trace) -> None:
     try:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise _usage(f"--out-dir: cannot create {directory}: {exc.strerror or exc}") from None
-    write_json(path, trace, what="trace")
+    write_json(path, trace.to_data(), what="trace")
 
 
 def exit_code(files: list[FileResult]) -> int:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 from syncguard.executor.records import Outcome, Run, StepRecord
@@ -31,9 +32,9 @@ def joint_plan_data(plan: JointPlan | None) -> dict[str, Any] | None:
     }
 
 
-def step_data(mission: Mission, record: StepRecord) -> dict[str, Any]:
-    """One step record as JSON-ready data, keyed by agent name."""
-    names = mission.agent_names
+def step_data(names: Sequence[str], record: StepRecord) -> dict[str, Any]:
+    """One step record as JSON-ready data, keyed by agent name (``names``: the agents in
+    the record's order, the mission's)."""
     return {
         "step": record.step,
         "realized": {a: state_data(x) for a, x in zip(names, record.realized, strict=True)},
@@ -80,7 +81,7 @@ def run_data(mission: Mission, run: Run) -> dict[str, Any]:
         "mission": mission.name,
         "agents": list(mission.agent_names),
         "horizon": mission.horizon,
-        "steps": [step_data(mission, r) for r in run.records],
+        "steps": [step_data(mission.agent_names, r) for r in run.records],
         "outcome": outcome_data(run.outcome),
     }
 

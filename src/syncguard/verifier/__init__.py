@@ -1,9 +1,9 @@
 """The verifier: the paper's guarantees as bounded properties, the search over disturbances,
 verdicts, and counterexample traces confirmed by the reference executor (docs/design.md §5, §7)."""
 
-from syncguard.model.properties import PROPERTIES, PropertyName
+from syncguard.model.properties import PROPERTIES, PropertyName, PropertySpec
 from syncguard.verifier.check import check
-from syncguard.verifier.properties import PropertySpec, judge
+from syncguard.verifier.properties import judge
 from syncguard.verifier.replay import Replay, replay
 from syncguard.verifier.trace import FORMAT, load_trace, trace_schema
 from syncguard.verifier.verdict import Status, Verdict

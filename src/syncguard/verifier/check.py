@@ -7,17 +7,17 @@ from collections.abc import Callable
 from dataclasses import replace
 
 from syncguard.executor import ExecState, Executor
-from syncguard.executor.serialize import outcome_data
 from syncguard.model import InternalError, Mission
 from syncguard.model.constraints import PlanningProblem
+from syncguard.model.properties import PropertySpec
 from syncguard.planner import Infeasible, Solution
 from syncguard.planner.cache import CachingPlanner, solve_once
 from syncguard.scenario import Scenario
-from syncguard.verifier.properties import PropertySpec, judge, mission_for
+from syncguard.verifier.properties import judge, planned_by
 from syncguard.verifier.recoverability import survey, undisturbed_run
 from syncguard.verifier.replay import replay
 from syncguard.verifier.search import BudgetExceeded, SearchCounts, explore
-from syncguard.verifier.trace import build_trace
+from syncguard.verifier.trace import TraceScenario, build_trace
 from syncguard.verifier.verdict import (
     CheckContext,
     Coverage,
@@ -63,7 +63,7 @@ def check(
     """
     start = time.monotonic() if started is None else started
     deadline = None if budget_seconds is None else start + budget_seconds
-    mission = mission_for(scenario.mission, spec.algorithm)
+    mission = planned_by(scenario.mission, spec.algorithm)
     where = Location() if location is None else location
     ctx = CheckContext.of(scenario, spec, mission, expect=expect, location=where)
     timeout_ms = None if deadline is None else max(1, int((deadline - time.monotonic()) * 1000))
@@ -112,13 +112,15 @@ def _violated(
     executor has confirmed the trace."""
     state = executor.finish(state)  # no more disturbances: a trace shows the whole run
     trace = build_trace(
-        ctx,
         mission,
+        TraceScenario(ctx.scenario, ctx.provenance.scenario_sha256, mission.name),
+        ctx.spec,
+        ctx.bound,
         coverage,
         violation,
         records=state.records,
         events=state.events,
-        outcome=outcome_data(executor.outcome(state)),
+        outcome=executor.outcome(state),
     )
     confirmed = replay(trace, scenario.mission, scenario.sha256)
     if not confirmed.confirmed:

@@ -33,9 +33,10 @@ from multiprocessing.connection import Connection
 from multiprocessing.process import BaseProcess
 from typing import Any
 
+from syncguard.model.properties import PropertySpec
 from syncguard.scenario import Scenario, load_scenario
 from syncguard.verifier.check import check
-from syncguard.verifier.properties import PropertySpec, mission_for
+from syncguard.verifier.properties import planned_by
 from syncguard.verifier.search import SearchCounts
 from syncguard.verifier.verdict import CheckContext, Coverage, Location, Status, Verdict
 
@@ -139,7 +140,7 @@ def _run_task(
 
 def budget_verdict(scenario: Scenario, task: Task, seconds: float) -> Verdict:
     """The ``unknown`` verdict of a check that was stopped when its budget ran out."""
-    mission = mission_for(scenario.mission, task.spec.algorithm)
+    mission = planned_by(scenario.mission, task.spec.algorithm)
     location = Location(task.line, task.column)
     ctx = CheckContext.of(scenario, task.spec, mission, expect=task.expect, location=location)
     reason = f"budget of {task.budget_seconds:g} s exhausted"

@@ -20,62 +20,19 @@ from typing import Literal
 from syncguard.executor import StepRecord
 from syncguard.model import JointPlan, Mission, next_sync_step
 from syncguard.model.mission import Algorithm
-from syncguard.model.properties import PropertyName
+from syncguard.model.properties import PropertySpec
 
-Kind = Literal["pending", "excluded", "vacuous", "ok", "fail"]
-"""A run's judgement: ``ok`` and ``fail`` are one run's; ``holds`` and ``violated`` (the
-verdict statuses) are every run's."""
-
-
-@dataclass(frozen=True)
-class PropertySpec:
-    """What to check: a property and its parameters (a scenario's ``check:`` entry)."""
-
-    name: PropertyName
-    agent: str | None = None
-    from_step: int = 0
-    assume: str | None = None  # "none" drops the hypothesis
-    max_steps: int | None = None
-    until_sync: bool = False
-
-    @property
-    def hypothesis(self) -> bool:
-        return self.assume != "none"
-
-    def label(self) -> str:
-        parts: list[str] = [self.name]
-        if self.agent:
-            parts.append(f"agent={self.agent}")
-        if self.from_step:
-            parts.append(f"from={self.from_step}")
-        if self.assume:
-            parts.append(f"assume={self.assume}")
-        if self.max_steps is not None:
-            parts.append(f"max_steps={self.max_steps}")
-        if self.until_sync:
-            parts.append("until_sync")
-        return " ".join(parts)
-
-    @property
-    def algorithm(self) -> Algorithm | None:
-        """The planner the property's statement is about (``None``: the scenario's)."""
-        if self.name == "theorem1":
-            return "alg1"
-        if self.name in ("sync", "satisfaction", "theorem2"):
-            return "alg3"
-        return None
-
-    @property
-    def disturbed(self) -> bool:
-        """Whether runs range over the envelope (Theorem 1 assumes perfect execution)."""
-        return not (self.name == "theorem1" and self.hypothesis)
+RunJudgement = Literal["pending", "excluded", "vacuous", "satisfied", "counterexample"]
+"""What one run says of a property: not yet known, the hypothesis excludes the run, the
+conclusion speaks of nothing in it, the conclusion is met, or the run is a counterexample.
+(``holds`` and ``violated``, the verdict statuses, speak of every run of the bound.)"""
 
 
 @dataclass(frozen=True)
 class Judgement:
     """The state of one run with respect to a property."""
 
-    kind: Kind
+    kind: RunJudgement
     reason: str = ""
     step: int | None = None
     agent: str | None = None
@@ -85,7 +42,7 @@ class Judgement:
 PENDING = Judgement("pending")
 
 
-def mission_for(mission: Mission, algorithm: Algorithm | None) -> Mission:
+def planned_by(mission: Mission, algorithm: Algorithm | None) -> Mission:
     """``mission`` planned by ``algorithm`` (a property may name its own planner: see
     :attr:`PropertySpec.algorithm`; ``None`` keeps the scenario's)."""
     if algorithm is None or mission.planner.algorithm == algorithm:
@@ -225,10 +182,10 @@ def _judge_sync(
     if len(records) <= k_star:
         return PENDING
     if agent in records[k_star].synced:
-        return Judgement("ok", decided_at=k_star)
+        return Judgement("satisfied", decided_at=k_star)
     where = records[k_star].realized[mission.index(agent)]
     return Judgement(
-        "fail",
+        "counterexample",
         f"{agent} is not in sync at k* = {k_star} (it is at {where})",
         step=k_star,
         agent=agent,
@@ -263,9 +220,9 @@ def _judge_satisfaction(
     if not _lost_at(records, agent, k_prime) and mission.site(site_id).satisfied_by(
         spec_a.kind, x.node
     ):
-        return Judgement("ok", decided_at=k_prime)
+        return Judgement("satisfied", decided_at=k_prime)
     return Judgement(
-        "fail",
+        "counterexample",
         f"{agent} does not satisfy {site_id} at k' = {k_prime} (it is at {x})",
         step=k_prime,
         agent=agent,
@@ -318,13 +275,13 @@ def _judge_theorem(
         pending_hyp = False
     missing = [s for s in sites if _visited(mission, records, s, f) is None]
     if not missing and not pending_hyp:
-        return Judgement("ok", decided_at=len(records) - 1)
+        return Judgement("satisfied", decided_at=len(records) - 1)
     if not final:
         return PENDING
     if not missing:
-        return Judgement("ok", decided_at=len(records) - 1)
+        return Judgement("satisfied", decided_at=len(records) - 1)
     return Judgement(
-        "fail",
+        "counterexample",
         f"the realized trajectory after step {f} leaves {', '.join(missing)} of Ξ_{f} "
         f"unvisited by the horizon {mission.horizon}",
         step=len(records) - 1,

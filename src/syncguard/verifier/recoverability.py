@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 from syncguard.executor import ExecState, Executor, StepRecord
 from syncguard.model import DisturbanceError, DisturbanceEvent, Mission, next_sync_step
-from syncguard.verifier.properties import PropertySpec
+from syncguard.model.properties import PropertySpec
 from syncguard.verifier.search import BudgetExceeded
 from syncguard.verifier.verdict import RecoveryRow, Violation
 

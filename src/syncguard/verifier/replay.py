@@ -7,15 +7,12 @@ model's rules), and judges the property again on the replayed run (:func:`rejudg
 
 from __future__ import annotations
 
-import json
-from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields
 
-from syncguard.executor import Executor, StepRecord, step_data
+from syncguard.executor import Executor, StepRecord
 from syncguard.model import (
     DisturbanceError,
-    JointPlan,
     Mission,
     ModelError,
     PlanError,
@@ -25,46 +22,37 @@ from syncguard.model import (
     TransitionError,
 )
 from syncguard.model.constraints import check_solution
+from syncguard.model.properties import PropertySpec
 from syncguard.planner import planning_problem
-from syncguard.verifier.properties import PropertySpec, judge, mission_for
+from syncguard.verifier.coverage import Bound, Violation
+from syncguard.verifier.properties import judge, planned_by
 from syncguard.verifier.recoverability import recovery_bound, recovery_of
-from syncguard.verifier.trace import FORMAT, Trace, TraceJointPlan, TraceStep, parse_trace
-from syncguard.verifier.verdict import TraceData
-
-
-def _plan_from(plan: TraceJointPlan | None, agents: tuple[str, ...]) -> JointPlan | None:
-    if plan is None:
-        return None
-    per_agent = plan.agents
-    missing = [a for a in agents if a not in per_agent]
-    if missing:
-        raise TraceError([f"a recorded plan has no states of agent {missing[0]!r}"])
-    length = len(per_agent[agents[0]])
-    states = [tuple(per_agent[a][j] for a in agents) for j in range(length)]
-    return JointPlan.from_states(plan.start, agents, states)
+from syncguard.verifier.trace import FORMAT, Trace, TracePlanner, parse_trace
 
 
 class ReplayPlanner:
     """Answers each planner call with the plan the trace recorded for that step, after
     checking that plan against the call's planning problem (Φ, Ψ, Ξ)."""
 
-    def __init__(self, mission: Mission, steps: Sequence[TraceStep]) -> None:
+    def __init__(self, mission: Mission, records: Sequence[StepRecord]) -> None:
         self.mission = mission
-        self.steps = steps
+        self.records = records
         self.problems: list[str] = []
 
     def plan(self, request: PlanRequest) -> PlanResponse:
         k = request.step
-        if k >= len(self.steps):
+        if k >= len(self.records):
             self.problems.append(f"step {k}: the trace has no record of this planner call")
             return PlanResponse(None, "not in trace")
-        record = self.steps[k]
+        record = self.records[k]
         if not record.planner_called:
             self.problems.append(f"step {k}: the executor called the planner; the trace did not")
         if not record.plan_found:
             return PlanResponse(None, record.explanation)
-        plan = _plan_from(record.plan, self.mission.agent_names)
-        assert plan is not None
+        plan = record.plan
+        if plan is None:
+            self.problems.append(f"step {k}: the trace says a plan was found but records none")
+            return PlanResponse(None, "not in trace")
         try:
             check_solution(planning_problem(request), plan)
         except PlanError as exc:
@@ -81,20 +69,59 @@ class Replay:
     records: tuple[StepRecord, ...]
 
 
-def _normal(data: Any) -> Any:
-    return json.loads(json.dumps(data))
+def _differences(replayed: StepRecord, recorded: StepRecord) -> list[str]:
+    """The fields in which a replayed step record differs from the trace's."""
+    return [
+        f.name for f in fields(StepRecord) if getattr(replayed, f.name) != getattr(recorded, f.name)
+    ]
 
 
-def replay(trace: Trace | TraceData, mission: Mission, sha256: str | None = None) -> Replay:
+def _header_problems(trace: Trace, mission: Mission) -> list[str]:
+    """What in the trace's header the scenario and the property do not give: a confirmed trace
+    has every field re-derived (the tool versions and the coverage counts excepted, which
+    describe the search that found it)."""
+    problems = []
+    expected = TracePlanner(
+        mission.planner.algorithm, mission.planner.objective, mission.planner.replan_every
+    )
+    if trace.planner != expected:
+        problems.append(
+            f"the trace's planner ({trace.planner.algorithm}, {trace.planner.objective}, "
+            f"replan_every {trace.planner.replan_every}) is not the property's ("
+            f"{expected.algorithm}, {expected.objective}, replan_every {expected.replan_every})"
+        )
+    if trace.seed != mission.planner.seed:
+        problems.append(
+            f"the trace's seed {trace.seed} is not the scenario's {mission.planner.seed}"
+        )
+    if trace.horizon != mission.horizon:
+        problems.append(
+            f"the trace's horizon {trace.horizon} is not the scenario's {mission.horizon}"
+        )
+    if trace.scenario.name != mission.name:
+        problems.append(f"the trace's mission {trace.scenario.name!r} is not {mission.name!r}")
+    if trace.status != "violated":
+        problems.append(f"the trace's verdict is {trace.status}, not violated")
+    bound = Bound.of(mission, trace.spec)
+    if trace.bound != bound:
+        problems.append("the trace's bound (horizon, envelope) is not the property's")
+    if bound.envelope is None and trace.events:
+        problems.append("the property's runs have no disturbance, but the trace has some")
+    return problems
+
+
+def replay(
+    trace: Trace | Mapping[str, object], mission: Mission, sha256: str | None = None
+) -> Replay:
     """Re-run ``trace`` through the executor and check it step by step.
 
     Parameters
     ----------
     trace
-        A trace of :func:`~syncguard.verifier.trace.load_trace`, or a ``syncguard-trace/1``
-        document (schema-checked here).
+        A trace (of :func:`~syncguard.verifier.trace.load_trace`, or as built by the
+        verifier), or a ``syncguard-trace/1`` document (schema-checked and decoded here).
     mission
-        The scenario's mission (its planner algorithm is taken from the trace).
+        The scenario's mission (planned by the property's planner, as the verifier does).
     sha256
         The scenario file's hash, checked against the trace's when given.
 
@@ -110,8 +137,8 @@ def replay(trace: Trace | TraceData, mission: Mission, sha256: str | None = None
         trace = parse_trace(trace)
     if sha256 is not None and trace.scenario.sha256 != sha256:
         problems.append("the scenario file changed since the trace was written (SHA-256 differs)")
-    m = mission_for(mission, trace.planner.algorithm)
-    if set(trace.agents) != set(m.agent_names):
+    m = planned_by(mission, trace.spec.algorithm)
+    if trace.agents != m.agent_names:
         return Replay(
             False,
             (
@@ -121,43 +148,48 @@ def replay(trace: Trace | TraceData, mission: Mission, sha256: str | None = None
             ),
             (),
         )
-    steps = trace.document["steps"]
-    assert isinstance(steps, list)  # the schema says array
-    planner = ReplayPlanner(m, trace.steps)
+    if trace.spec.agent is not None and trace.spec.agent not in m.agent_names:
+        unknown = f"the property's agent {trace.spec.agent!r} is not an agent of the scenario"
+        return Replay(False, (*problems, unknown), ())
+    planner = ReplayPlanner(m, trace.records)
     executor = Executor(m, planner)
     events = trace.events
+    problems.extend(_header_problems(trace, m))
     try:
         state = executor.finish(
-            executor.init(),
-            lambda s: [e for e in events if e.step == s.step + 1],
-            until=len(steps) - 1,
+            executor.init(), lambda s: [e for e in events if e.step == s.step + 1]
         )
     except (DisturbanceError, TransitionError, PlanError, ModelError, TraceError) as exc:
         return Replay(False, (*problems, f"the executor refused the trace: {exc}"), ())
     problems.extend(planner.problems)
+    if executor.outcome(state) != trace.outcome:
+        problems.append("the replayed outcome (task time, aborts) differs from the trace's")
     records = state.records
-    if len(records) != len(steps):
-        problems.append(f"the trace has {len(steps)} steps, the replay {len(records)}")
-    for rec, recorded in zip(records, steps, strict=False):
-        if _normal(step_data(m, rec)) != _normal(recorded):
-            problems.append(f"step {rec.step}: the replayed record differs from the trace")
-    violation = rejudge(m, trace.spec, records, trace.violation.to_data())
+    if len(records) != len(trace.records):
+        problems.append(f"the trace has {len(trace.records)} steps, the replay {len(records)}")
+    for rec, recorded in zip(records, trace.records, strict=False):
+        differ = _differences(rec, recorded)
+        if differ:
+            problems.append(
+                f"step {rec.step}: the replayed record differs from the trace ({', '.join(differ)})"
+            )
+    violation = rejudge(m, trace.spec, records, trace.violation)
     if violation is not None:
         problems.append(violation)
     return Replay(not problems, tuple(problems), records)
 
 
 def rejudge(
-    mission: Mission, spec: PropertySpec, records: Sequence[StepRecord], claimed: dict[str, Any]
+    mission: Mission, spec: PropertySpec, records: Sequence[StepRecord], claimed: Violation
 ) -> str | None:
     """Judge the replayed run again: ``None`` if it shows the ``claimed`` violation (a trace's
     ``violation``), else why not."""
     if spec.name == "plan":
-        if records and records[0].plan is None and claimed.get("step") == 0:
+        if records and records[0].plan is None and claimed.step == 0:
             return None
         return "the replay made an initial plan: the claimed infeasibility is not shown"
     if spec.name == "recoverability":
-        k, agent = claimed.get("step"), claimed.get("agent")
+        k, agent = claimed.step, claimed.agent
         if not isinstance(k, int) or not isinstance(agent, str) or k >= len(records):
             return "the claimed violation names no step or agent of the run"
         n_star = recovery_of(records[k], agent)
@@ -166,10 +198,12 @@ def rejudge(
             return None
         return f"the replay recovers {agent} at step {k} within the bound"
     j = judge(mission, spec, records, final=True)
-    if j.kind != "fail":
+    if j.kind != "counterexample":
         return f"the replayed run does not violate the property ({j.kind}: {j.reason})"
-    if j.step != claimed.get("step") or j.agent != claimed.get("agent"):
+    if j.step != claimed.step or j.agent != claimed.agent:
         return f"the replayed violation is at step {j.step} ({j.agent}), not as claimed"
+    if j.reason != claimed.what:
+        return f"the replayed violation reads {j.reason!r}, not as claimed"
     return None
 
 

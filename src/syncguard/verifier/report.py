@@ -24,7 +24,7 @@ from syncguard import __version__
 from syncguard.model.exceptions import Problem
 from syncguard.model.properties import PROPERTIES
 from syncguard.verifier.isolate import CheckFailure
-from syncguard.verifier.properties import PropertySpec
+from syncguard.model.properties import PropertySpec
 from syncguard.verifier.verdict import Verdict
 
 SARIF_SCHEMA = "https://json.schemastore.org/sarif-2.1.0.json"

@@ -17,8 +17,9 @@ from dataclasses import dataclass, field
 
 from syncguard.executor import ExecState, Executor
 from syncguard.model import DisturbanceError, DisturbanceEvent, Mission
+from syncguard.model.properties import PropertySpec
 from syncguard.planner.cache import CachingPlanner
-from syncguard.verifier.properties import PENDING, Judgement, PropertySpec, judge
+from syncguard.verifier.properties import PENDING, Judgement, judge
 
 
 class BudgetExceeded(Exception):
@@ -125,7 +126,7 @@ def _explore_exactly(
                 coverage.excluded += 1
             elif verdict.kind == "vacuous":
                 coverage.vacuous += 1
-            elif verdict.kind == "ok":
+            elif verdict.kind == "satisfied":
                 coverage.holds += 1
             else:
                 return Found(state, verdict, state.events)

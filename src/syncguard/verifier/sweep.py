@@ -17,9 +17,10 @@ from dataclasses import dataclass
 
 from syncguard.executor import random_level, run_with
 from syncguard.model import Mission
+from syncguard.model.properties import PropertySpec
 from syncguard.planner.cache import CachingPlanner
 from syncguard.scenario import load_scenario
-from syncguard.verifier.properties import PropertySpec, judge
+from syncguard.verifier.properties import judge
 
 COLUMNS = ("seed", "level", "task_time", "aborted", "conditions_held", "disturbances", "recoveries")
 

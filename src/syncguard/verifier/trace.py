@@ -23,10 +23,21 @@ import jsonschema
 from syncguard import __version__
 from syncguard.encodings import z3_version
 from syncguard.executor import Abort, Outcome, StepRecord, step_data
-from syncguard.model import AgentState, DisturbanceEvent, Mission, TraceError
+from syncguard.executor.records import AppliedDisturbance, Upload
+from syncguard.executor.serialize import outcome_data
+from syncguard.model import (
+    AgentPlan,
+    AgentState,
+    DisturbanceEvent,
+    JointPlan,
+    Mission,
+    ModelError,
+    Recovery,
+    TraceError,
+)
 from syncguard.model.mission import Algorithm, Objective
-from syncguard.verifier.properties import PropertySpec
-from syncguard.verifier.verdict import CheckContext, Coverage, TraceData, Violation
+from syncguard.model.properties import PropertySpec, Status
+from syncguard.verifier.coverage import Bound, Coverage, JsonValue, Violation
 
 FORMAT = "syncguard-trace/1"
 
@@ -50,7 +61,7 @@ def _validator() -> jsonschema.Draft202012Validator:
     return jsonschema.Draft202012Validator(trace_schema())
 
 
-def spec_data(spec: PropertySpec) -> dict[str, Any]:
+def spec_data(spec: PropertySpec) -> dict[str, JsonValue]:
     return {
         "name": spec.name,
         "agent": spec.agent,
@@ -61,7 +72,7 @@ def spec_data(spec: PropertySpec) -> dict[str, Any]:
     }
 
 
-def spec_from_data(data: dict[str, Any]) -> PropertySpec:
+def spec_from_data(data: Any) -> PropertySpec:
     return PropertySpec(
         name=data["name"],
         agent=data.get("agent"),
@@ -72,53 +83,12 @@ def spec_from_data(data: dict[str, Any]) -> PropertySpec:
     )
 
 
-def event_data(event: DisturbanceEvent) -> dict[str, Any]:
+def event_data(event: DisturbanceEvent) -> dict[str, JsonValue]:
     return {
         "step": event.step,
         "agent": event.agent,
         "to": event.to,
         "energy_loss": event.energy_loss,
-    }
-
-
-def build_trace(
-    context: CheckContext,
-    mission: Mission,
-    coverage: Coverage,
-    violation: Violation,
-    *,
-    records: tuple[StepRecord, ...],
-    events: tuple[DisturbanceEvent, ...],
-    outcome: dict[str, Any],
-) -> TraceData:
-    """The counterexample trace of a ``violated`` verdict, as JSON-ready data."""
-    verdict = {
-        "status": "violated",
-        "bound": context.bound.to_data(),
-        "coverage": coverage.to_data(),
-    }
-    return {
-        "format": FORMAT,
-        "scenario": {
-            "path": context.scenario,
-            "sha256": context.provenance.scenario_sha256,
-            "name": mission.name,
-        },
-        "property": spec_data(context.spec),
-        "verdict": verdict,
-        "tool": {"syncguard": __version__, "z3": z3_version()},
-        "seed": mission.planner.seed,
-        "planner": {
-            "algorithm": mission.planner.algorithm,
-            "objective": mission.planner.objective,
-            "replan_every": mission.planner.replan_every,
-        },
-        "agents": list(mission.agent_names),
-        "horizon": mission.horizon,
-        "disturbances": [event_data(e) for e in events],
-        "steps": [step_data(mission, r) for r in records],
-        "outcome": outcome,
-        "violation": violation.to_data(),
     }
 
 
@@ -132,6 +102,14 @@ class TraceScenario:
 
 
 @dataclass(frozen=True)
+class TraceTool:
+    """The versions of syncguard and z3 that wrote a trace."""
+
+    syncguard: str
+    z3: str
+
+
+@dataclass(frozen=True)
 class TracePlanner:
     """The planner configuration a trace was found with."""
 
@@ -141,111 +119,185 @@ class TracePlanner:
 
 
 @dataclass(frozen=True)
-class TracePlan:
-    """An agent plan as a trace records it: ``states[j]`` is the state at step ``start + j``
-    (the format allows an empty one, which :class:`~syncguard.model.AgentPlan` does not)."""
-
-    start: int
-    states: tuple[AgentState, ...]
-
-    def at(self, step: int) -> AgentState | None:
-        """The state at ``step``, or ``None`` outside the plan."""
-        j = step - self.start
-        return self.states[j] if 0 <= j < len(self.states) else None
-
-
-@dataclass(frozen=True)
-class TraceJointPlan:
-    """The planner's plan as a trace records it: from ``start``, each agent's states (the
-    format allows ragged or missing agents, which :class:`~syncguard.model.JointPlan` does
-    not)."""
-
-    start: int
-    agents: Mapping[str, tuple[AgentState, ...]]
-
-    def project(self, agent: str) -> TracePlan:
-        """``agent``'s plan (empty when the plan has none of its states)."""
-        return TracePlan(self.start, self.agents.get(agent, ()))
-
-
-@dataclass(frozen=True)
-class TraceDisturbance:
-    """A disturbance at a step: ``agent`` meant to reach ``intended``, ended at ``actual``."""
-
-    agent: str
-    intended: AgentState
-    actual: AgentState
-
-
-@dataclass(frozen=True)
-class TraceRecovery:
-    """A recovery: ``agent`` rejoins its plan within ``n_star`` steps along ``path``."""
-
-    agent: str
-    n_star: int
-    path: tuple[AgentState, ...]
-
-
-@dataclass(frozen=True)
-class TraceUpload:
-    """An upload: ``agent`` reports ``sites`` (visited since its last sync)."""
-
-    agent: str
-    sites: tuple[str, ...]
-
-
-@dataclass(frozen=True)
-class TraceVisit:
-    """``agent`` satisfied ``site``."""
-
-    site: str
-    agent: str
-
-
-@dataclass(frozen=True)
-class TraceStep:
-    """One step record of a trace, decoded: realized states, syncs, disturbances, recoveries,
-    uploads, site visits, the sites open and confirmed, the planner call, and the plans held
-    (eigen, belief, planner) from this step on."""
-
-    step: int
-    realized: Mapping[str, AgentState]
-    synced: tuple[str, ...]
-    disturbances: tuple[TraceDisturbance, ...]
-    recoveries: tuple[TraceRecovery, ...]
-    unrecoverable: tuple[str, ...]
-    lost: tuple[Abort, ...]
-    uploads: tuple[TraceUpload, ...]
-    satisfied: tuple[TraceVisit, ...]
-    confirmed: tuple[str, ...]
-    working_set: tuple[str, ...]
-    planner_called: bool
-    plan_found: bool
-    explanation: str | None
-    delivered: tuple[str, ...]
-    plan: TraceJointPlan | None
-    eigen: Mapping[str, TracePlan | None]
-    beliefs: Mapping[str, TracePlan | None]
-
-
-@dataclass(frozen=True)
 class Trace:
-    """A schema-checked ``syncguard-trace/1`` trace, decoded: the header fields, the step
-    records and the outcome as values; ``document`` is the JSON as read, for the renderers
-    that embed it and for replay's comparison of records."""
+    """A counterexample trace (``syncguard-trace/1``) as values: the header, every step's
+    :class:`~syncguard.executor.StepRecord` (agents in :attr:`agents` order), the outcome and
+    the violation. :meth:`to_data` is the file's JSON, key order included; :func:`parse_trace`
+    is its inverse."""
 
-    document: Mapping[str, object]
     scenario: TraceScenario
     spec: PropertySpec
-    status: str
-    violation: Violation
+    status: Status
+    bound: Bound
+    coverage: Coverage
+    tool: TraceTool
     seed: int
-    horizon: int
     planner: TracePlanner
     agents: tuple[str, ...]
+    horizon: int
     events: tuple[DisturbanceEvent, ...]
-    steps: tuple[TraceStep, ...]
+    records: tuple[StepRecord, ...]
     outcome: Outcome
+    violation: Violation
+
+    def to_data(self) -> dict[str, JsonValue]:
+        """The trace as JSON-ready data, in the file's key order."""
+        sc, planner = self.scenario, self.planner
+        return {
+            "format": FORMAT,
+            "scenario": {"path": sc.path, "sha256": sc.sha256, "name": sc.name},
+            "property": spec_data(self.spec),
+            "verdict": {
+                "status": self.status,
+                "bound": self.bound.to_data(),
+                "coverage": self.coverage.to_data(),
+            },
+            "tool": {"syncguard": self.tool.syncguard, "z3": self.tool.z3},
+            "seed": self.seed,
+            "planner": {
+                "algorithm": planner.algorithm,
+                "objective": planner.objective,
+                "replan_every": planner.replan_every,
+            },
+            "agents": list(self.agents),
+            "horizon": self.horizon,
+            "disturbances": [event_data(e) for e in self.events],
+            "steps": [step_data(self.agents, r) for r in self.records],
+            "outcome": outcome_data(self.outcome),
+            "violation": self.violation.to_data(),
+        }
+
+
+def build_trace(
+    mission: Mission,
+    scenario: TraceScenario,
+    spec: PropertySpec,
+    bound: Bound,
+    coverage: Coverage,
+    violation: Violation,
+    *,
+    records: tuple[StepRecord, ...],
+    events: tuple[DisturbanceEvent, ...],
+    outcome: Outcome,
+) -> Trace:
+    """The counterexample trace of a ``violated`` verdict: the run's records on ``mission``
+    (planned by the property's planner), with the tool versions of this process."""
+    return Trace(
+        scenario=scenario,
+        spec=spec,
+        status="violated",
+        bound=bound,
+        coverage=coverage,
+        tool=TraceTool(__version__, z3_version()),
+        seed=mission.planner.seed,
+        planner=TracePlanner(
+            mission.planner.algorithm, mission.planner.objective, mission.planner.replan_every
+        ),
+        agents=mission.agent_names,
+        horizon=mission.horizon,
+        events=events,
+        records=records,
+        outcome=outcome,
+        violation=violation,
+    )
+
+
+class _Decoder:
+    """Decodes the (schema-checked) step records of one trace or run record into
+    :class:`~syncguard.executor.StepRecord` values, agents in ``agents`` order. What the
+    schema cannot say (every agent present, plans of at least one state, a joint plan's agents
+    covering the same steps) is a :class:`~syncguard.model.TraceError` located by JSON path."""
+
+    def __init__(self, path: str, agents: tuple[str, ...]) -> None:
+        self.path = path
+        self.agents = agents
+
+    def fail(self, where: str, message: str) -> TraceError:
+        return TraceError([f"{self.path}: {where}: {message}"])
+
+    def per_agent(self, data: Mapping[str, Any], where: str) -> list[Any]:
+        if set(data) != set(self.agents) or len(data) != len(self.agents):
+            names = ", ".join(data) or "none"
+            raise self.fail(where, f"has agents {names}, not the trace's {', '.join(self.agents)}")
+        return [data[a] for a in self.agents]
+
+    def plan(self, data: Any, where: str) -> AgentPlan | None:
+        if data is None:
+            return None
+        if not data["states"]:
+            raise self.fail(where, "a plan needs at least one state")
+        return AgentPlan(data["start"], _states(data["states"]))
+
+    def joint_plan(self, data: Any, where: str) -> JointPlan | None:
+        if data is None:
+            return None
+        per_agent = self.per_agent(data["agents"], f"{where}.agents")
+        try:
+            plans = tuple(AgentPlan(data["start"], _states(s)) for s in per_agent)
+            return JointPlan(data["start"], self.agents, plans)
+        except ModelError as exc:
+            raise self.fail(where, str(exc)) from None
+
+    def record(self, data: Any, where: str) -> StepRecord:
+        k, planner = data["step"], data["planner"]
+        realized = self.per_agent(data["realized"], f"{where}.realized")
+        intended = self.per_agent(data["intended"], f"{where}.intended")
+        eigen = self.per_agent(data["eigen"], f"{where}.eigen")
+        beliefs = self.per_agent(data["beliefs"], f"{where}.beliefs")
+        return StepRecord(
+            step=k,
+            realized=_states(realized),
+            intended=_states(intended),
+            disturbances=tuple(
+                AppliedDisturbance(
+                    DisturbanceEvent(k, d["agent"], d["to"], d["energy_loss"]),
+                    _state(d["intended"]),
+                    _state(d["actual"]),
+                )
+                for d in data["disturbances"]
+            ),
+            recoveries=tuple(
+                Recovery(r["agent"], k, r["n_star"], _states(r["path"])) for r in data["recoveries"]
+            ),
+            unrecoverable=tuple(data["unrecoverable"]),
+            lost=tuple(Abort(k, x["agent"], x["reason"]) for x in data["lost"]),
+            synced=tuple(data["synced"]),
+            uploads=tuple(
+                Upload(u["agent"], _state(u["state"]), tuple(u["sites"])) for u in data["uploads"]
+            ),
+            satisfied=tuple((s["site"], s["agent"]) for s in data["satisfied"]),
+            confirmed=tuple(data["confirmed"]),
+            working_set=tuple(data["working_set"]),
+            planner_called=planner["called"],
+            plan_found=planner["plan_found"],
+            explanation=planner["explanation"],
+            delivered=tuple(planner["delivered"]),
+            plan=self.joint_plan(data["plan"], f"{where}.plan"),
+            eigen=tuple(
+                self.plan(p, f"{where}.eigen.{a}") for a, p in zip(self.agents, eigen, strict=True)
+            ),
+            beliefs=tuple(
+                self.plan(p, f"{where}.beliefs.{a}")
+                for a, p in zip(self.agents, beliefs, strict=True)
+            ),
+        )
+
+    def records(self, steps: Any, where: str = "steps") -> tuple[StepRecord, ...]:
+        return tuple(self.record(r, f"{where}[{i}]") for i, r in enumerate(steps))
+
+    def outcome(self, data: Any) -> Outcome:
+        outcome = Outcome(
+            data["task_time"],
+            tuple(Abort(a["step"], a["agent"], a["reason"]) for a in data["aborts"]),
+        )
+        # ``aborted`` is derived (Outcome.aborted): a file that says otherwise is not a trace
+        if data["aborted"] != outcome.aborted:
+            raise self.fail(
+                "outcome.aborted",
+                f"is {str(data['aborted']).lower()}, "
+                f"but the outcome lists {len(outcome.aborts)} abort(s)",
+            )
+        return outcome
 
 
 def _state(data: Any) -> AgentState:
@@ -256,48 +308,18 @@ def _states(data: Any) -> tuple[AgentState, ...]:
     return tuple(_state(s) for s in data)
 
 
-def _plan(data: Any) -> TracePlan | None:
-    return None if data is None else TracePlan(data["start"], _states(data["states"]))
+def records_from_data(
+    steps: Any, agents: tuple[str, ...], path: str = "<run>"
+) -> tuple[StepRecord, ...]:
+    """Schema-checked step records (a trace's or a run record's ``steps``) as
+    :class:`~syncguard.executor.StepRecord` values, agents in ``agents`` order.
 
-
-def step_from_data(data: Any) -> TraceStep:
-    """One (schema-checked) step record, decoded: a trace's or a run record's."""
-    planner, plan = data["planner"], data["plan"]
-    return TraceStep(
-        step=data["step"],
-        realized={a: _state(x) for a, x in data["realized"].items()},
-        synced=tuple(data["synced"]),
-        disturbances=tuple(
-            TraceDisturbance(d["agent"], _state(d["intended"]), _state(d["actual"]))
-            for d in data["disturbances"]
-        ),
-        recoveries=tuple(
-            TraceRecovery(r["agent"], r["n_star"], _states(r["path"])) for r in data["recoveries"]
-        ),
-        unrecoverable=tuple(data["unrecoverable"]),
-        lost=tuple(Abort(data["step"], x["agent"], x["reason"]) for x in data["lost"]),
-        uploads=tuple(TraceUpload(u["agent"], tuple(u["sites"])) for u in data["uploads"]),
-        satisfied=tuple(TraceVisit(s["site"], s["agent"]) for s in data["satisfied"]),
-        confirmed=tuple(data["confirmed"]),
-        working_set=tuple(data["working_set"]),
-        planner_called=planner["called"],
-        plan_found=planner["plan_found"],
-        explanation=planner["explanation"],
-        delivered=tuple(planner["delivered"]),
-        plan=None
-        if plan is None
-        else TraceJointPlan(plan["start"], {a: _states(s) for a, s in plan["agents"].items()}),
-        eigen={a: _plan(p) for a, p in data["eigen"].items()},
-        beliefs={a: _plan(p) for a, p in data["beliefs"].items()},
-    )
-
-
-def _outcome(data: Any) -> Outcome:
-    # ``aborted`` in the file is derived from ``aborts`` (Outcome.aborted); replay checks it
-    return Outcome(
-        data["task_time"],
-        tuple(Abort(a["step"], a["agent"], a["reason"]) for a in data["aborts"]),
-    )
+    Raises
+    ------
+    syncguard.model.TraceError
+        A record misses an agent, or holds a plan the model does not allow (located).
+    """
+    return _Decoder(path, agents).records(steps)
 
 
 def _json_path(parts: Any) -> str:
@@ -387,34 +409,40 @@ def check_steps(steps: Any, path: str = "steps") -> None:
 
 
 def parse_trace(data: Any, path: str = "<trace>") -> Trace:
-    """Check ``data`` (a parsed JSON document) against the trace schema and type it.
+    """Check ``data`` (a parsed JSON document) against the trace schema and decode it: the one
+    place a trace is read.
 
     Raises
     ------
     syncguard.model.TraceError
-        Another format, or every schema problem located by its JSON path.
+        Another format, every schema problem located by its JSON path, or what the schema
+        cannot say (see :func:`records_from_data`; ``outcome.aborted`` must match the aborts).
     """
     if isinstance(data, dict) and data.get("format") not in (None, FORMAT):
         raise TraceError([f"{path}: format: {data.get('format')!r} is not {FORMAT}"])
     check_schema(path, data)
     assert isinstance(data, dict)  # the schema says object
-    sc, planner, v = data["scenario"], data["planner"], data["violation"]
+    sc, tool, planner, verdict = data["scenario"], data["tool"], data["planner"], data["verdict"]
+    agents = tuple(data["agents"])
+    decode = _Decoder(path, agents)
     return Trace(
-        document=data,
         scenario=TraceScenario(sc["path"], sc["sha256"], sc["name"]),
         spec=spec_from_data(data["property"]),
-        status=data["verdict"]["status"],
-        violation=Violation(v["step"], v["agent"], v["what"]),
+        status=verdict["status"],
+        bound=Bound.from_data(verdict["bound"]),
+        coverage=Coverage.from_data(verdict["coverage"]),
+        tool=TraceTool(tool["syncguard"], tool["z3"]),
         seed=data["seed"],
-        horizon=data["horizon"],
         planner=TracePlanner(planner["algorithm"], planner["objective"], planner["replan_every"]),
-        agents=tuple(data["agents"]),
+        agents=agents,
+        horizon=data["horizon"],
         events=tuple(
-            DisturbanceEvent(e["step"], e["agent"], e.get("to"), e.get("energy_loss", 0))
+            DisturbanceEvent(e["step"], e["agent"], e["to"], e["energy_loss"])
             for e in data["disturbances"]
         ),
-        steps=tuple(step_from_data(r) for r in data["steps"]),
-        outcome=_outcome(data["outcome"]),
+        records=decode.records(data["steps"]),
+        outcome=decode.outcome(data["outcome"]),
+        violation=Violation.from_data(data["violation"]),
     )
 
 
@@ -434,15 +462,9 @@ __all__ = [
     "FORMAT",
     "MAX_TRACE_BYTES",
     "Trace",
-    "TraceDisturbance",
-    "TraceJointPlan",
-    "TracePlan",
     "TracePlanner",
-    "TraceRecovery",
     "TraceScenario",
-    "TraceStep",
-    "TraceUpload",
-    "TraceVisit",
+    "TraceTool",
     "build_trace",
     "check_schema",
     "check_steps",
@@ -450,8 +472,8 @@ __all__ = [
     "load_trace",
     "parse_trace",
     "read_json",
+    "records_from_data",
     "spec_data",
     "spec_from_data",
-    "step_from_data",
     "trace_schema",
 ]

@@ -173,7 +173,7 @@ def view_data(
     :func:`~syncguard.verifier.trace.load_trace` or a (schema-checked) run record."""
     trace = source_data if isinstance(source_data, Trace) else None
     data: Mapping[str, Any] = (
-        source_data.document if isinstance(source_data, Trace) else source_data
+        source_data.to_data() if isinstance(source_data, Trace) else source_data
     )
     run = trace is None
     steps: list[dict[str, Any]] = data["steps"]
