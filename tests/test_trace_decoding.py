@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from syncguard.executor import StepRecord
 from syncguard.model import AgentPlan, JointPlan, TraceError
-from syncguard.verifier.trace import parse_trace, records_from_data
+from syncguard.verifier.trace import parse_trace, read_json, records_from_data
 
 ROOT = Path(__file__).resolve().parent.parent
 CHECKED_IN = sorted(
@@ -99,3 +99,52 @@ def test_run_record_steps_decode_with_the_same_decoder() -> None:
     doc = _load(SAMPLE)
     records = records_from_data(doc["steps"], tuple(doc["agents"]), "run.json")
     assert records == parse_trace(doc).records
+
+
+def test_plan_found_without_a_plan_is_located() -> None:
+    doc = _load(SAMPLE)
+    i = next(i for i, s in enumerate(doc["steps"]) if s["planner"]["plan_found"])
+    doc["steps"][i]["plan"] = None
+    with pytest.raises(TraceError) as err:
+        parse_trace(doc, "t.json")
+    assert list(err.value.messages) == [
+        f"t.json: steps[{i}].plan: is null, but planner.plan_found is true"
+    ]
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        ({"name": "sync", "agent": None}, "property sync needs an agent"),
+        ({"name": "theorem2", "agent": "U"}, "property theorem2 takes no agent"),
+        ({"name": "recoverability", "max_steps": None}, "recoverability needs max_steps"),
+        ({"name": "sync", "agent": "U", "max_steps": 3}, "property sync takes no max_steps"),
+        ({"name": "plan", "assume": "none"}, "property plan has no hypothesis to drop"),
+    ],
+)
+def test_a_property_the_verifier_would_not_check_is_located(
+    edit: dict[str, Any], message: str
+) -> None:
+    doc = _load(SAMPLE)
+    doc["property"].update({"agent": None, "max_steps": None, "until_sync": False})
+    doc["property"].update({"assume": None} if edit.get("name") != "sync" else {})
+    doc["property"].update(edit)
+    with pytest.raises(TraceError) as err:
+        parse_trace(doc, "t.json")
+    assert err.value.messages[0].startswith(f"t.json: property: {message}")
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[" * 5000 + "]" * 5000, "nested too deeply"),
+        ('{"seed": ' + "7" * 5000 + "}", "Exceeds the limit"),
+        ('{"format": "syncguard-trace/1", "x": "\\ud800"}', "lone surrogate"),
+    ],
+)
+def test_hostile_json_is_bad_input_not_a_crash(tmp_path: Path, text: str, message: str) -> None:
+    path = tmp_path / "t.json"
+    path.write_text(text, "utf-8")
+    with pytest.raises(TraceError) as err:
+        read_json(str(path))
+    assert message in err.value.messages[0]

@@ -1,5 +1,5 @@
-"""The names of the properties of docs/design.md §5 and of the verdict statuses, in one place
-for every layer."""
+"""The properties of docs/design.md §5 — their names, which take an agent, what a check of one
+is (:class:`PropertySpec`) — and the verdict statuses, in one place for every layer."""
 
 from __future__ import annotations
 
@@ -18,6 +18,14 @@ PROPERTIES: tuple[PropertyName, ...] = get_args(PropertyName)
 def is_property_name(name: str) -> TypeGuard[PropertyName]:
     """Whether ``name`` is one of :data:`PROPERTIES`."""
     return name in PROPERTIES
+
+
+NEEDS_AGENT: tuple[PropertyName, ...] = ("sync", "satisfaction")
+"""The properties about one agent: they need one."""
+
+TAKES_NO_AGENT: tuple[PropertyName, ...] = ("plan", "theorem1", "theorem2")
+"""The properties about the team: they take no agent (``recoverability`` may name one, to
+restrict the check to it)."""
 
 
 Status = Literal["holds", "violated", "vacuous", "unknown"]
@@ -41,6 +49,25 @@ class PropertySpec:
     assume: str | None = None  # "none" drops the hypothesis
     max_steps: int | None = None
     until_sync: bool = False
+
+    def problems(self) -> list[str]:
+        """What is wrong with these parameters (empty: nothing), the same rules a scenario's
+        ``check:`` entry and ``verify --property`` obey."""
+        out = []
+        if self.name in NEEDS_AGENT and self.agent is None:
+            out.append(f"property {self.name} needs an agent")
+        if self.name in TAKES_NO_AGENT and self.agent is not None:
+            out.append(f"property {self.name} takes no agent")
+        if self.name == "recoverability":
+            if self.max_steps is not None and self.until_sync:
+                out.append("recoverability takes max_steps or until_sync, not both")
+            elif self.max_steps is None and not self.until_sync:
+                out.append("recoverability needs max_steps or until_sync")
+        elif self.max_steps is not None or self.until_sync:
+            out.append(f"property {self.name} takes no max_steps or until_sync")
+        if self.assume is not None and self.name in ("plan", "recoverability"):
+            out.append(f"property {self.name} has no hypothesis to drop")
+        return out
 
     @property
     def hypothesis(self) -> bool:

@@ -240,6 +240,8 @@ class _Decoder:
 
     def record(self, data: Any, where: str) -> StepRecord:
         k, planner = data["step"], data["planner"]
+        if planner["plan_found"] and data["plan"] is None:
+            raise self.fail(f"{where}.plan", "is null, but planner.plan_found is true")
         realized = self.per_agent(data["realized"], f"{where}.realized")
         intended = self.per_agent(data["intended"], f"{where}.intended")
         eigen = self.per_agent(data["eigen"], f"{where}.eigen")
@@ -362,9 +364,21 @@ def read_json(path: str) -> Any:
     except UnicodeDecodeError as exc:
         raise TraceError([f"{path}: not UTF-8 text (invalid byte at offset {exc.start})"]) from None
     try:
-        return json.loads(text)
+        data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise TraceError([f"{path}:{exc.lineno}:{exc.colno}: invalid JSON: {exc.msg}"]) from None
+    except RecursionError:
+        raise TraceError([f"{path}: invalid JSON: nested too deeply"]) from None
+    except ValueError as exc:  # an integer of more digits than Python converts
+        raise TraceError([f"{path}: invalid JSON: {exc}"]) from None
+    try:
+        # a lone surrogate (\ud800) decodes to a str that cannot be printed or written
+        json.dumps(data, ensure_ascii=False).encode("utf-8")
+    except UnicodeEncodeError:
+        raise TraceError([f"{path}: invalid JSON: a string holds a lone surrogate"]) from None
+    except RecursionError:  # pragma: no cover - json.loads refuses deeper nesting first
+        raise TraceError([f"{path}: invalid JSON: nested too deeply"]) from None
+    return data
 
 
 def check_schema(path: str, data: Any, schema: dict[str, Any] | None = None) -> None:
@@ -425,9 +439,13 @@ def parse_trace(data: Any, path: str = "<trace>") -> Trace:
     sc, tool, planner, verdict = data["scenario"], data["tool"], data["planner"], data["verdict"]
     agents = tuple(data["agents"])
     decode = _Decoder(path, agents)
+    spec = spec_from_data(data["property"])
+    problems = spec.problems()
+    if problems:
+        raise decode.fail("property", problems[0])
     return Trace(
         scenario=TraceScenario(sc["path"], sc["sha256"], sc["name"]),
-        spec=spec_from_data(data["property"]),
+        spec=spec,
         status=verdict["status"],
         bound=Bound.from_data(verdict["bound"]),
         coverage=Coverage.from_data(verdict["coverage"]),
