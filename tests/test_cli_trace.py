@@ -12,9 +12,9 @@ import pytest
 
 from syncguard.cli.main import run
 from syncguard.cli.trace_cmd import parse_steps
-from syncguard.views.trace_table import plan_state, state_text
 from syncguard.model import TraceError
 from syncguard.verifier import load_trace
+from syncguard.views.trace_table import plan_state, state_text
 
 EXAMPLES = Path(__file__).parent / "data" / "examples"
 E1 = EXAMPLES / "e1_line_depot.yaml"

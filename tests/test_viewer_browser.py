@@ -15,8 +15,8 @@ from typing import Any
 import pytest
 
 from syncguard.cli.main import run
-from syncguard.views.trace_table import joint_state, plan_state, state_text
 from syncguard.verifier.trace import records_from_data
+from syncguard.views.trace_table import joint_state, plan_state, state_text
 
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = [

@@ -111,12 +111,9 @@ def solve(
     t0 = time.perf_counter()
     unrolling = Unrolling(problem, site_chain=site_chain)
     hint = _usable_hint(problem)
-    if hint is not None and problem.objective == "makespan":
-        # the previous plan still answers and no plan can finish earlier: it is optimal, and
-        # no formula is needed (the usual case once the sites are done)
-        lower = unrolling.makespan_lower_bound()
-        value = makespan(problem, hint)
-        if lower is not None and value <= lower:
+    if hint is not None:
+        value = _proven_hint_makespan(problem, unrolling, hint)
+        if value is not None:
             clock.build += time.perf_counter() - t0
             return Solution(hint, problem.objective, value, True, clock.stats())
     unrolling.build()
@@ -131,19 +128,49 @@ def solve(
         if answer == "unsat":
             return _explain(problem, seed, timeout_ms, clock)
         best = _decoded(problem, unrolling, session)
+    best, value, optimal = _minimize(problem, unrolling, session, guards, clock, best)
+    return Solution(best, problem.objective, value, optimal, clock.stats())
 
-    def value_of(plan: JointPlan) -> int:
-        if problem.objective == "makespan":
-            return makespan(problem, plan)
-        return energy_spent(problem.mission, plan)
 
+def _proven_hint_makespan(
+    problem: PlanningProblem, unrolling: Unrolling, hint: JointPlan
+) -> int | None:
+    """The makespan of a usable hint when no plan can finish earlier, else ``None``.
+
+    Such a hint is optimal and needs no formula (the usual case once the sites are done).
+    """
+    if problem.objective != "makespan":
+        return None
+    lower = unrolling.makespan_lower_bound()
+    value = makespan(problem, hint)
+    return value if lower is not None and value <= lower else None
+
+
+def _objective_value(problem: PlanningProblem, plan: JointPlan) -> int:
+    if problem.objective == "makespan":
+        return makespan(problem, plan)
+    return energy_spent(problem.mission, plan)
+
+
+def _minimize(
+    problem: PlanningProblem,
+    unrolling: Unrolling,
+    session: Z3Session,
+    guards: tuple[str, ...],
+    clock: _Clock,
+    best: JointPlan,
+) -> tuple[JointPlan, int, bool]:
+    """Improve the plan ``best`` to an optimal one with bounds on the objective.
+
+    Returns the best plan found, its objective value, and whether it is proven optimal (false
+    when the solver gave no answer for a bound).
+    """
     if problem.objective == "makespan":
         lower = max((steps[0][0] for steps in unrolling.site_steps if steps), default=problem.step)
         low, bound = lower - 1, unrolling.makespan_bound
     else:
         low, bound = -1, unrolling.energy_bound
-    high = value_of(best)
-    optimal = True
+    high = _objective_value(problem, best)
     first = True
     while high - low > 1:
         # probe just below the incumbent first: when it is optimal (the usual case after a
@@ -157,14 +184,12 @@ def solve(
         answer = _check(session, (*guards, guard), clock)
         if answer == "sat":
             best = _decoded(problem, unrolling, session)
-            high = value_of(best)
+            high = _objective_value(problem, best)
         elif answer == "unsat":
             low = mid
         else:
-            optimal = False
-            break
-    value = high
-    return Solution(best, problem.objective, value, optimal, clock.stats())
+            return best, high, False
+    return best, high, True
 
 
 def _usable_hint(problem: PlanningProblem) -> JointPlan | None:

@@ -8,6 +8,7 @@ reported), so every remaining problem of a file is found in one pass.
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 from typing import Any, TypeGuard
 
 from syncguard.model.exceptions import Problem
@@ -34,6 +35,18 @@ def _grid_order(width: int) -> Any:
         return int(y) * width + int(x)
 
     return order
+
+
+@dataclass(frozen=True)
+class _Envelope:
+    """The bounds of ``disturbances.envelope`` that schedule events are checked against
+    (``None``: no bound, or one that is broken and already reported)."""
+
+    agents: list[str] | None = None
+    agent_set: set[str] | None = None
+    window: tuple[int, int] | None = None  # the envelope's [first, last] steps
+    energy_loss: int | None = None
+    max_events: int | None = None
 
 
 class SemanticChecker:
@@ -198,40 +211,52 @@ class SemanticChecker:
                 at_key=True,
             )
         elif grid is not None:
-            if graph.get("edges") is not None:
-                self.error(
-                    ("graph", "edges"),
-                    "a grid has its own 4-neighbour edges; use nodes: to list edges yourself",
-                    at_key=True,
-                )
-            if self.ok(("graph", "grid")) and isinstance(grid, dict):
-                width, height = grid.get("width"), grid.get("height")
-                if is_int(width) and is_int(height):
-                    if width * height > MAX_GRID_NODES:
-                        self.error(
-                            ("graph", "grid"),
-                            f"a {width}x{height} grid is too large "
-                            f"(at most {MAX_GRID_NODES} nodes)",
-                        )
-                    else:
-                        self.node_names = {f"{x},{y}" for y in range(height) for x in range(width)}
-                        self.grid = (width, height)
+            self._check_grid(graph, grid)
         elif isinstance(nodes, dict):
             self.node_names = {k for k in nodes if isinstance(k, str)}
             if not nodes:
                 self.error(("graph", "nodes"), "needs at least one node")
         edges = graph.get("edges")
         if isinstance(edges, list) and grid is None:
-            for i, edge in enumerate(edges):
-                if not isinstance(edge, list):
-                    continue
-                for j, end in enumerate(edge):
-                    self.node_ref(("graph", "edges", i, j), end)
-                if len(edge) == 2 and isinstance(edge[0], str) and edge[0] == edge[1]:
-                    self.error(
-                        ("graph", "edges", i), f"self-loop on {edge[0]!r} (waiting needs no edge)"
-                    )
-        regions = graph.get("regions")
+            self._check_edges(edges)
+        self._check_regions(graph.get("regions"))
+
+    def _check_grid(self, graph: dict[Any, Any], grid: Any) -> None:
+        """The grid shorthand: no edges of its own, a size within bounds; sets the node names."""
+        if graph.get("edges") is not None:
+            self.error(
+                ("graph", "edges"),
+                "a grid has its own 4-neighbour edges; use nodes: to list edges yourself",
+                at_key=True,
+            )
+        if not (self.ok(("graph", "grid")) and isinstance(grid, dict)):
+            return
+        width, height = grid.get("width"), grid.get("height")
+        if not (is_int(width) and is_int(height)):
+            return
+        if width * height > MAX_GRID_NODES:
+            self.error(
+                ("graph", "grid"),
+                f"a {width}x{height} grid is too large (at most {MAX_GRID_NODES} nodes)",
+            )
+        else:
+            self.node_names = {f"{x},{y}" for y in range(height) for x in range(width)}
+            self.grid = (width, height)
+
+    def _check_edges(self, edges: list[Any]) -> None:
+        """Both ends of every edge are known nodes, and no edge is a self-loop."""
+        for i, edge in enumerate(edges):
+            if not isinstance(edge, list):
+                continue
+            for j, end in enumerate(edge):
+                self.node_ref(("graph", "edges", i, j), end)
+            if len(edge) == 2 and isinstance(edge[0], str) and edge[0] == edge[1]:
+                self.error(
+                    ("graph", "edges", i), f"self-loop on {edge[0]!r} (waiting needs no edge)"
+                )
+
+    def _check_regions(self, regions: Any) -> None:
+        """Every region member is a known node; records the regions for later references."""
         if isinstance(regions, dict):
             self.region_order = [k for k in regions if isinstance(k, str)]
             self.region_names = set(self.region_order)
@@ -242,6 +267,7 @@ class SemanticChecker:
                     self.node_ref(("graph", "regions", name, j), member)
                 self.regions[name] = {m for m in members if isinstance(m, str)}
         elif self.ok(("graph", "regions")):
+            # no regions at all: every region reference is unknown (a broken one: unchecked)
             self.region_names = set()
 
     def check_agents(self) -> None:
@@ -399,40 +425,7 @@ class SemanticChecker:
         if not isinstance(dist, dict):
             return
         env = dist.get("envelope")
-        env_agents: list[str] | None = None
-        env_set: set[str] | None = None
-        window: tuple[int, int] | None = None
-        env_loss: int | None = None
-        max_events: int | None = None
-        if isinstance(env, dict):
-            epath: Path = ("disturbances", "envelope")
-            agents = env.get("agents")
-            if isinstance(agents, list) and self.ok((*epath, "agents")):
-                env_agents = [a for a in agents if isinstance(a, str)]
-                env_set = set(env_agents)
-                seen: set[str] = set()
-                for j, name in enumerate(env_agents):
-                    if name in seen:
-                        self.error((*epath, "agents", j), f"agent {name!r} is listed twice")
-                    self.agent_ref((*epath, "agents", j), name)
-                    seen.add(name)
-            steps = env.get("steps")
-            if isinstance(steps, list) and self.ok((*epath, "steps")) and len(steps) == 2:
-                first, last = steps
-                in_range = all(
-                    self.step_in(
-                        (*epath, "steps", j), s, 1, "disturbances happen at steps 1..horizon"
-                    )
-                    for j, s in enumerate(steps)
-                )
-                if first > last:
-                    self.error((*epath, "steps"), f"first step {first} is after last step {last}")
-                elif in_range:
-                    window = (first, last)
-            most = env.get("energy_loss", 0)
-            env_loss = most if is_int(most) and self.ok((*epath, "energy_loss")) else None
-            events = env.get("max_events", 1)
-            max_events = events if is_int(events) and self.ok((*epath, "max_events")) else None
+        envelope = self._check_envelope(env) if isinstance(env, dict) else _Envelope()
         schedule = dist.get("schedule")
         if not isinstance(schedule, list) or not schedule:
             return
@@ -443,55 +436,116 @@ class SemanticChecker:
                 at_key=True,
             )
             return
-        seen_events: dict[tuple[str, int], int] = {}
+        seen: set[tuple[str, int]] = set()
         for i, event in enumerate(schedule):
-            if not isinstance(event, dict):
-                continue
-            path: Path = ("disturbances", "schedule", i)
-            agent: Any = event.get("agent")
-            step: Any = event.get("step")
-            to: Any = event.get("to")
-            loss: Any = event.get("energy_loss", 0)
-            known_agent = isinstance(agent, str) and self.agent_ref((*path, "agent"), agent)
-            if known_agent and env_set is not None and agent not in env_set:
-                self.error(
-                    (*path, "agent"),
-                    f"agent {agent!r} is not among the envelope's agents {env_agents}",
-                )
-            if self.step_in(
-                (*path, "step"), step, 1, "disturbances happen at steps 1..horizon"
-            ) and (window is not None and is_int(step) and not window[0] <= step <= window[1]):
-                self.error(
-                    (*path, "step"),
-                    f"step {step} is outside the envelope's steps [{window[0]}, {window[1]}]",
-                )
-            if isinstance(to, str) and self.node_ref((*path, "to"), to) and known_agent:
-                allowed = self.agent_nodes.get(agent) if isinstance(agent, str) else None
-                if allowed is not None and to not in allowed:
-                    self.error((*path, "to"), f"node {to!r} is not among {agent}'s nodes")
-            if is_int(loss):
-                if env_loss is not None and loss > env_loss:
-                    self.error(
-                        (*path, "energy_loss"),
-                        f"energy_loss {loss} is above the envelope's energy_loss {env_loss}",
-                    )
-                if loss > 0 and isinstance(agent, str) and not self.agent_energy.get(agent, True):
-                    self.error((*path, "energy_loss"), f"agent {agent!r} has no energy")
-                if loss == 0 and to is None and self.ok(path):
-                    self.error(path, "the event changes nothing: give to: NODE or energy_loss")
-            if isinstance(agent, str) and is_int(step):
-                if (agent, step) in seen_events:
-                    self.error(
-                        path,
-                        f"a second event for {agent!r} at step {step} "
-                        "(at most one per agent and step)",
-                    )
-                seen_events[(agent, step)] = i
+            if isinstance(event, dict):
+                self._check_event(i, event, envelope, seen)
+        max_events = envelope.max_events
         if max_events is not None and len(schedule) > max_events:
             self.error(
                 ("disturbances", "schedule", max_events),
                 f"more events ({len(schedule)}) than the envelope's max_events ({max_events})",
             )
+
+    def _check_envelope(self, env: dict[Any, Any]) -> _Envelope:
+        """Check ``disturbances.envelope`` and return the bounds its schedule is held to (a
+        bound that is broken, and so already reported, is ``None``: not held against events)."""
+        epath: Path = ("disturbances", "envelope")
+        agents = env.get("agents")
+        env_agents: list[str] | None = None
+        if isinstance(agents, list) and self.ok((*epath, "agents")):
+            env_agents = [a for a in agents if isinstance(a, str)]
+            self._check_envelope_agents(env_agents)
+        steps = env.get("steps")
+        window: tuple[int, int] | None = None
+        if isinstance(steps, list) and self.ok((*epath, "steps")) and len(steps) == 2:
+            window = self._envelope_window(steps)
+        most = env.get("energy_loss", 0)
+        events = env.get("max_events", 1)
+        return _Envelope(
+            agents=env_agents,
+            agent_set=set(env_agents) if env_agents is not None else None,
+            window=window,
+            energy_loss=most if is_int(most) and self.ok((*epath, "energy_loss")) else None,
+            max_events=events if is_int(events) and self.ok((*epath, "max_events")) else None,
+        )
+
+    def _check_envelope_agents(self, agents: list[str]) -> None:
+        seen: set[str] = set()
+        for j, name in enumerate(agents):
+            path: Path = ("disturbances", "envelope", "agents", j)
+            if name in seen:
+                self.error(path, f"agent {name!r} is listed twice")
+            self.agent_ref(path, name)
+            seen.add(name)
+
+    def _envelope_window(self, steps: list[Any]) -> tuple[int, int] | None:
+        """The envelope's ``[first, last]`` steps, if both are in range and in order."""
+        spath: Path = ("disturbances", "envelope", "steps")
+        first, last = steps
+        # all() stops at the first step out of range: one problem, not two
+        in_range = all(
+            self.step_in((*spath, j), s, 1, "disturbances happen at steps 1..horizon")
+            for j, s in enumerate(steps)
+        )
+        if first > last:
+            self.error(spath, f"first step {first} is after last step {last}")
+        elif in_range:
+            return (first, last)
+        return None
+
+    def _check_event(
+        self, i: int, event: dict[Any, Any], envelope: _Envelope, seen: set[tuple[str, int]]
+    ) -> None:
+        """One event of the schedule: known names, inside the envelope, changes something, and
+        the only one for its agent and step (``seen`` holds the earlier ones)."""
+        path: Path = ("disturbances", "schedule", i)
+        agent: Any = event.get("agent")
+        step: Any = event.get("step")
+        to: Any = event.get("to")
+        loss: Any = event.get("energy_loss", 0)
+        known_agent = isinstance(agent, str) and self.agent_ref((*path, "agent"), agent)
+        if known_agent and envelope.agent_set is not None and agent not in envelope.agent_set:
+            self.error(
+                (*path, "agent"),
+                f"agent {agent!r} is not among the envelope's agents {envelope.agents}",
+            )
+        self._check_event_step(path, step, envelope.window)
+        if isinstance(to, str) and self.node_ref((*path, "to"), to) and known_agent:
+            allowed = self.agent_nodes.get(agent) if isinstance(agent, str) else None
+            if allowed is not None and to not in allowed:
+                self.error((*path, "to"), f"node {to!r} is not among {agent}'s nodes")
+        if is_int(loss):
+            self._check_event_loss(path, agent, to, loss, envelope.energy_loss)
+        if isinstance(agent, str) and is_int(step):
+            if (agent, step) in seen:
+                self.error(
+                    path,
+                    f"a second event for {agent!r} at step {step} (at most one per agent and step)",
+                )
+            seen.add((agent, step))
+
+    def _check_event_step(self, path: Path, step: Any, window: tuple[int, int] | None) -> None:
+        if self.step_in((*path, "step"), step, 1, "disturbances happen at steps 1..horizon") and (
+            window is not None and is_int(step) and not window[0] <= step <= window[1]
+        ):
+            self.error(
+                (*path, "step"),
+                f"step {step} is outside the envelope's steps [{window[0]}, {window[1]}]",
+            )
+
+    def _check_event_loss(
+        self, path: Path, agent: Any, to: Any, loss: int, most: int | None
+    ) -> None:
+        if most is not None and loss > most:
+            self.error(
+                (*path, "energy_loss"),
+                f"energy_loss {loss} is above the envelope's energy_loss {most}",
+            )
+        if loss > 0 and isinstance(agent, str) and not self.agent_energy.get(agent, True):
+            self.error((*path, "energy_loss"), f"agent {agent!r} has no energy")
+        if loss == 0 and to is None and self.ok(path):
+            self.error(path, "the event changes nothing: give to: NODE or energy_loss")
 
     def check_checks(self) -> None:
         checks = self.get(("check",))

@@ -393,130 +393,148 @@ class _Reader:
     def read(self, loader: Any) -> Any:
         """Read one document's root value from the event stream.
 
-        The common events (untagged, unanchored scalars inside a collection; collection
-        starts and ends) take a fast path; everything else goes through the general one.
+        The common events (untagged, unanchored scalars inside a collection) take a fast
+        path; everything else goes through the general one. Each step handles one event and
+        the explicit stack carries the nesting, so nothing here recurses.
         """
         stack = self.stack
-        values = self.values
         get_event = loader.get_event
-        plain = self._plain
         while True:
             event = get_event()
-            kind = type(event)
-            if kind is ScalarEvent and stack and event.anchor is None and event.tag is None:
-                text: str = event.value
-                mark = event.start_mark
-                pos = (mark.line + 1, mark.column + 1)
-                top = stack[-1]
-                container = top.container
-                is_list = container.__class__ is list
-                if event.implicit[0]:
-                    value = plain.get(text, _NO_KEY)
-                    if value is _NO_KEY:
-                        where = (
-                            (*top.path, len(container))
-                            if is_list
-                            else top.path
-                            if top.key is _NO_KEY
-                            else top.child
-                        )
-                        value = self.scalar(loader, event, pos, where)
-                else:
-                    value = text
-                if is_list:
-                    path: Path = (*top.path, len(container))
-                    self.count += 1
-                    if self.count > MAX_NODES:
-                        self.add(pos, path)
-                    values.append((path, pos, top.ghost))
-                    container.append(value)
-                elif top.key is _NO_KEY:
-                    self.set_key(self.as_key(value, text), pos, bad=False)
-                else:
-                    self.count += 1
-                    if self.count > MAX_NODES:
-                        self.add(pos, top.child)
-                    values.append((top.child, pos, top.ghost or top.bad_key))
-                    if not top.bad_key:
-                        container[top.key] = value
-                    top.key = _NO_KEY
-                    top.bad_key = False
-                continue
             mark = event.start_mark
             pos = (mark.line + 1, mark.column + 1)
+            kind = type(event)
+            if kind is ScalarEvent and stack and event.anchor is None and event.tag is None:
+                self.untagged_scalar(loader, event, pos, stack[-1])
+                continue
             if kind is ScalarEvent:
-                is_key, path, ghost = self.slot()
-                if is_key:
-                    value = self.scalar(loader, event, pos, stack[-1].path)
-                    key = self.as_key(value, event.value)
-                    if event.anchor is not None:
-                        self.define(event.anchor, pos)
-                        self.anchors[event.anchor] = _Anchor(
-                            value, pos, path, True, key, 1, 0, (0, 0), (0, 0)
-                        )
-                    self.set_key(key, pos, bad=False)
-                    continue
-                self.add(pos, path)
-                value = self.scalar(loader, event, pos, path)
-                values.append((path, pos, ghost))
-                if event.anchor is not None:
-                    self.define(event.anchor, pos)
-                    n = len(values)
-                    key = self.as_key(value, event.value)
-                    self.anchors[event.anchor] = _Anchor(
-                        value, pos, path, True, key, 1, 0, (n, n), (0, 0)
-                    )
-                done = self.deliver(value, 0)
+                done = self.general_scalar(loader, event, pos)
             elif kind is AliasEvent:
                 done = self.alias(event, pos)
             elif kind is SequenceStartEvent or kind is MappingStartEvent:
-                is_key, path, ghost = self.slot()
-                if is_key:
-                    self.problem(pos, stack[-1].path, "a mapping key must be a plain scalar")
-                if len(stack) + 1 > MAX_DEPTH:
-                    # Stop here: reading on would only parse more of the same (and PyYAML's
-                    # pure-Python scanner is slow on deep flow nesting).
-                    self.too_deep(pos, stack[-1].path if is_key else path)
-                    raise _Fatal
-                else:
-                    if event.anchor is not None:
-                        self.define(event.anchor, pos)
-                        self.open_anchors[event.anchor] = pos
-                    container = [] if kind is SequenceStartEvent else {}
-                    frame = _Frame(container, path, pos, ghost or is_key, is_key)
-                    frame.anchor = event.anchor
-                    frame.count0 = self.count
-                    if not is_key:
-                        self.add(pos, path)
-                        values.append((path, pos, frame.ghost))
-                    frame.v0 = len(values)
-                    frame.k0 = len(self.keys)
-                    stack.append(frame)
-                    continue
+                self.start_collection(event, pos, [] if kind is SequenceStartEvent else {})
+                continue
             elif kind is SequenceEndEvent or kind is MappingEndEvent:
-                frame = stack.pop()
-                height = frame.height + 1
-                if frame.anchor is not None:
-                    del self.open_anchors[frame.anchor]
-                    self.anchors[frame.anchor] = _Anchor(
-                        frame.container,
-                        frame.pos,
-                        frame.path,
-                        False,
-                        None,
-                        self.count - frame.count0,
-                        height,
-                        (frame.v0, len(values)),
-                        (frame.k0, len(self.keys)),
-                    )
-                if frame.is_key:
-                    self.set_key(None, frame.pos, bad=True)
-                    continue
-                done = self.deliver(frame.container, height)
+                done = self.end_collection()
             else:  # pragma: no cover - the parser gives nothing else inside a document
                 raise AssertionError(f"unexpected YAML event {event!r}")
+            # a value delivered with no collection open is the root: the document is read
             if not stack:
                 return done
+
+    def untagged_scalar(self, loader: Any, event: ScalarEvent, pos: Position, top: _Frame) -> None:
+        """The fast path: an untagged, unanchored scalar in the open collection ``top``.
+
+        It does what :meth:`slot`, :meth:`add` and :meth:`deliver` do, inline, because most
+        events of a document come here.
+        """
+        text: str = event.value
+        container = top.container
+        is_list = container.__class__ is list
+        if event.implicit[0]:
+            value = self._plain.get(text, _NO_KEY)
+            if value is _NO_KEY:
+                where = (
+                    (*top.path, len(container))
+                    if is_list
+                    else top.path
+                    if top.key is _NO_KEY
+                    else top.child
+                )
+                value = self.scalar(loader, event, pos, where)
+        else:
+            value = text
+        if is_list:
+            path: Path = (*top.path, len(container))
+            self.count += 1
+            if self.count > MAX_NODES:
+                self.add(pos, path)
+            self.values.append((path, pos, top.ghost))
+            container.append(value)
+        elif top.key is _NO_KEY:
+            self.set_key(self.as_key(value, text), pos, bad=False)
+        else:
+            self.count += 1
+            if self.count > MAX_NODES:
+                self.add(pos, top.child)
+            self.values.append((top.child, pos, top.ghost or top.bad_key))
+            if not top.bad_key:
+                container[top.key] = value
+            top.key = _NO_KEY
+            top.bad_key = False
+
+    def general_scalar(self, loader: Any, event: ScalarEvent, pos: Position) -> Any:
+        """Any scalar (tagged, anchored or the root) as a key or a value; return the value if
+        it is the root."""
+        is_key, path, ghost = self.slot()
+        if is_key:
+            value = self.scalar(loader, event, pos, self.stack[-1].path)
+            key = self.as_key(value, event.value)
+            if event.anchor is not None:
+                self.define(event.anchor, pos)
+                self.anchors[event.anchor] = _Anchor(
+                    value, pos, path, True, key, 1, 0, (0, 0), (0, 0)
+                )
+            self.set_key(key, pos, bad=False)
+            return None
+        self.add(pos, path)
+        value = self.scalar(loader, event, pos, path)
+        self.values.append((path, pos, ghost))
+        if event.anchor is not None:
+            self.define(event.anchor, pos)
+            n = len(self.values)
+            key = self.as_key(value, event.value)
+            self.anchors[event.anchor] = _Anchor(value, pos, path, True, key, 1, 0, (n, n), (0, 0))
+        return self.deliver(value, 0)
+
+    def start_collection(
+        self, event: SequenceStartEvent | MappingStartEvent, pos: Position, container: Any
+    ) -> None:
+        """Push a new list or mapping (``container``) onto the stack, refusing one too deep."""
+        stack = self.stack
+        is_key, path, ghost = self.slot()
+        if is_key:
+            self.problem(pos, stack[-1].path, "a mapping key must be a plain scalar")
+        if len(stack) + 1 > MAX_DEPTH:
+            # Stop here: reading on would only parse more of the same (and PyYAML's
+            # pure-Python scanner is slow on deep flow nesting).
+            self.too_deep(pos, stack[-1].path if is_key else path)
+            raise _Fatal
+        if event.anchor is not None:
+            self.define(event.anchor, pos)
+            self.open_anchors[event.anchor] = pos
+        frame = _Frame(container, path, pos, ghost or is_key, is_key)
+        frame.anchor = event.anchor
+        frame.count0 = self.count
+        if not is_key:
+            self.add(pos, path)
+            self.values.append((path, pos, frame.ghost))
+        frame.v0 = len(self.values)
+        frame.k0 = len(self.keys)
+        stack.append(frame)
+
+    def end_collection(self) -> Any:
+        """Pop the finished list or mapping and deliver it (or, in the place of a key, reject
+        it); return it if it is the root."""
+        frame = self.stack.pop()
+        height = frame.height + 1
+        if frame.anchor is not None:
+            del self.open_anchors[frame.anchor]
+            self.anchors[frame.anchor] = _Anchor(
+                frame.container,
+                frame.pos,
+                frame.path,
+                False,
+                None,
+                self.count - frame.count0,
+                height,
+                (frame.v0, len(self.values)),
+                (frame.k0, len(self.keys)),
+            )
+        if frame.is_key:
+            self.set_key(None, frame.pos, bad=True)
+            return None
+        return self.deliver(frame.container, height)
 
     def document(self, loader: Any) -> LocatedDocument:
         data = self.read(loader)
@@ -564,43 +582,11 @@ def compose_located(
     parser: Any = None
     try:
         parser = cls(text)
-        parser.get_event()  # stream start
-        if parser.check_event(StreamEndEvent):
-            return None, [
-                Problem(filename, 1, 1, "", "the file is empty (expected a scenario mapping)")
-            ]
-        parser.get_event()  # document start
-        doc = reader.document(parser)
-        parser.get_event()  # document end
-        if not parser.check_event(StreamEndEvent):
-            event = parser.peek_event()
-            mark = event.start_mark
-            if isinstance(event, DocumentStartEvent):
-                message = "expected a single document in the stream, but found another document"
-            else:  # pragma: no cover - the parser allows nothing else
-                message = "unexpected content after the document"
-            return None, [
-                Problem(
-                    filename, mark.line + 1, mark.column + 1, "", f"YAML syntax error: {message}"
-                )
-            ]
+        return _read_single_document(parser, reader, filename)
     except _Fatal:
         return None, reader.problems
     except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line, col = (mark.line + 1, mark.column + 1) if mark is not None else (1, 1)
-        what = exc.problem or exc.context or "invalid YAML"
-        if "maximum nesting depth" in what:
-            # libyaml's own limit (1000 levels), met while scanning ahead of our check.
-            if not reader.deep_reported:
-                reader.too_deep((line, col), reader.slot_path())
-            return None, reader.problems
-        if exc.context and exc.problem:
-            what = f"{exc.context}, {exc.problem}"
-        return None, [
-            *reader.problems,
-            Problem(filename, line, col, "", f"YAML syntax error: {what}"),
-        ]
+        return None, _parser_error_problems(exc, reader, filename)
     except yaml.reader.ReaderError as exc:
         line, col = _reader_error_position(exc, text, libyaml)
         what = f"unacceptable character #x{exc.character:04x}: {exc.reason}"
@@ -613,4 +599,46 @@ def compose_located(
         dispose = getattr(parser, "dispose", None)
         if callable(dispose):
             dispose()
+
+
+def _read_single_document(
+    parser: Any, reader: _Reader, filename: str
+) -> tuple[LocatedDocument | None, list[Problem]]:
+    """Read the stream's one document with ``reader``: an empty stream or a second document
+    is a problem of its own."""
+    parser.get_event()  # stream start
+    if parser.check_event(StreamEndEvent):
+        return None, [
+            Problem(filename, 1, 1, "", "the file is empty (expected a scenario mapping)")
+        ]
+    parser.get_event()  # document start
+    doc = reader.document(parser)
+    parser.get_event()  # document end
+    if not parser.check_event(StreamEndEvent):
+        event = parser.peek_event()
+        mark = event.start_mark
+        if isinstance(event, DocumentStartEvent):
+            message = "expected a single document in the stream, but found another document"
+        else:  # pragma: no cover - the parser allows nothing else
+            message = "unexpected content after the document"
+        return None, [
+            Problem(filename, mark.line + 1, mark.column + 1, "", f"YAML syntax error: {message}")
+        ]
     return doc, reader.problems
+
+
+def _parser_error_problems(
+    exc: yaml.MarkedYAMLError, reader: _Reader, filename: str
+) -> list[Problem]:
+    """The problems of a document the parser gave up on: those found before, and the error."""
+    mark = exc.problem_mark or exc.context_mark
+    line, col = (mark.line + 1, mark.column + 1) if mark is not None else (1, 1)
+    what = exc.problem or exc.context or "invalid YAML"
+    if "maximum nesting depth" in what:
+        # libyaml's own limit (1000 levels), met while scanning ahead of our check.
+        if not reader.deep_reported:
+            reader.too_deep((line, col), reader.slot_path())
+        return reader.problems
+    if exc.context and exc.problem:
+        what = f"{exc.context}, {exc.problem}"
+    return [*reader.problems, Problem(filename, line, col, "", f"YAML syntax error: {what}")]

@@ -22,9 +22,8 @@ from urllib.parse import quote
 
 from syncguard import __version__
 from syncguard.model.exceptions import Problem
-from syncguard.model.properties import PROPERTIES
+from syncguard.model.properties import PROPERTIES, PropertySpec
 from syncguard.verifier.isolate import CheckFailure
-from syncguard.model.properties import PropertySpec
 from syncguard.verifier.verdict import Verdict
 
 SARIF_SCHEMA = "https://json.schemastore.org/sarif-2.1.0.json"
@@ -160,56 +159,7 @@ def junit_report(files: list[FileResult]) -> str:
     totals = {"tests": 0, "failures": 0, "errors": 0}
     total_time = 0.0
     for f in files:
-        suite = ET.SubElement(root, "testsuite", name=f.path)
-        counts = {"tests": 0, "failures": 0, "errors": 0, "skipped": 0}
-        suite_time = 0.0
-        props = ET.SubElement(suite, "properties")
-        ET.SubElement(props, "property", name="scenario", value=f.path)
-        if f.name is not None:
-            ET.SubElement(props, "property", name="mission", value=f.name)
-        if f.sha256 is not None:
-            ET.SubElement(props, "property", name="sha256", value=f.sha256)
-        ET.SubElement(props, "property", name="syncguard", value=__version__)
-        classname = f.name or PurePath(f.path).stem
-        if f.problems:
-            counts["tests"] += 1
-            counts["errors"] += 1
-            case = ET.SubElement(suite, "testcase", name="scenario", classname=classname, time="0")
-            err = ET.SubElement(
-                case,
-                "error",
-                type="invalid scenario",
-                message=f"{len(f.problems)} problem(s) in {f.path}",
-            )
-            err.text = "\n".join(str(p) for p in f.problems)
-        seen: dict[str, int] = {}
-        for c in f.checks:
-            name = c.label
-            seen[name] = seen.get(name, 0) + 1
-            if seen[name] > 1:
-                name = f"{name} #{seen[name]}"
-            counts["tests"] += 1
-            suite_time += c.seconds
-            case = ET.SubElement(
-                suite, "testcase", name=name, classname=classname, time=_seconds(c.seconds)
-            )
-            if c.verdict is None:
-                counts["errors"] += 1
-                err = ET.SubElement(case, "error", type="internal error", message=c.reason)
-                err.text = c.failure.details if c.failure else ""
-            elif c.failed:
-                counts["failures"] += 1
-                fail = ET.SubElement(case, "failure", type=c.status, message=c.failure_message())
-                fail.text = _details(f, c)
-            elif c.status == "unknown":
-                counts["skipped"] += 1
-                ET.SubElement(case, "skipped", message=c.reason)
-            out = ET.SubElement(case, "system-out")
-            out.text = _details(f, c)
-        for key, value in counts.items():
-            suite.set(key, str(value))
-        suite.set("time", _seconds(suite_time))
-        suite.set("file", f.path)
+        counts, suite_time = _junit_suite(root, f)
         for key in totals:
             totals[key] += counts[key]
         total_time += suite_time
@@ -219,6 +169,90 @@ def junit_report(files: list[FileResult]) -> str:
     ET.indent(root)
     body = ET.tostring(root, encoding="unicode")
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + body + "\n"
+
+
+def _junit_suite(root: ET.Element, f: FileResult) -> tuple[dict[str, int], float]:
+    """Add the ``<testsuite>`` of one file; return its counts and its time."""
+    suite = ET.SubElement(root, "testsuite", name=f.path)
+    counts = {"tests": 0, "failures": 0, "errors": 0, "skipped": 0}
+    suite_time = 0.0
+    _junit_properties(suite, f)
+    classname = f.name or PurePath(f.path).stem
+    if f.problems:
+        counts["tests"] += 1
+        counts["errors"] += 1
+        _junit_invalid_file(suite, f, classname)
+    for c, name in zip(f.checks, _case_names(f.checks), strict=True):
+        counts["tests"] += 1
+        suite_time += c.seconds
+        outcome = _junit_case(suite, f, c, name, classname)
+        if outcome is not None:
+            counts[outcome] += 1
+    # the counts are only known now; attributes keep the order they are set in
+    for key, value in counts.items():
+        suite.set(key, str(value))
+    suite.set("time", _seconds(suite_time))
+    suite.set("file", f.path)
+    return counts, suite_time
+
+
+def _junit_properties(suite: ET.Element, f: FileResult) -> None:
+    """The suite's ``<properties>``: the file, its mission and hash (when known), the version."""
+    props = ET.SubElement(suite, "properties")
+    ET.SubElement(props, "property", name="scenario", value=f.path)
+    if f.name is not None:
+        ET.SubElement(props, "property", name="mission", value=f.name)
+    if f.sha256 is not None:
+        ET.SubElement(props, "property", name="sha256", value=f.sha256)
+    ET.SubElement(props, "property", name="syncguard", value=__version__)
+
+
+def _junit_invalid_file(suite: ET.Element, f: FileResult, classname: str) -> None:
+    """One ``scenario`` test case in error, listing the problems that made the file unreadable."""
+    case = ET.SubElement(suite, "testcase", name="scenario", classname=classname, time="0")
+    err = ET.SubElement(
+        case,
+        "error",
+        type="invalid scenario",
+        message=f"{len(f.problems)} problem(s) in {f.path}",
+    )
+    err.text = "\n".join(str(p) for p in f.problems)
+
+
+def _case_names(checks: tuple[CheckResult, ...]) -> list[str]:
+    """Test case names: the property label, ``#2``, ``#3``, ... on repeats (names must differ)."""
+    seen: dict[str, int] = {}
+    names: list[str] = []
+    for c in checks:
+        name = c.label
+        seen[name] = seen.get(name, 0) + 1
+        names.append(name if seen[name] == 1 else f"{name} #{seen[name]}")
+    return names
+
+
+def _junit_case(
+    suite: ET.Element, f: FileResult, c: CheckResult, name: str, classname: str
+) -> str | None:
+    """Add the ``<testcase>`` of one check; return the suite count it adds to beyond ``tests``
+    (``errors``, ``failures``, ``skipped``), or ``None`` for a pass."""
+    case = ET.SubElement(
+        suite, "testcase", name=name, classname=classname, time=_seconds(c.seconds)
+    )
+    outcome: str | None = None
+    if c.verdict is None:
+        outcome = "errors"
+        err = ET.SubElement(case, "error", type="internal error", message=c.reason)
+        err.text = c.failure.details if c.failure else ""
+    elif c.failed:
+        outcome = "failures"
+        fail = ET.SubElement(case, "failure", type=c.status, message=c.failure_message())
+        fail.text = _details(f, c)
+    elif c.status == "unknown":
+        outcome = "skipped"
+        ET.SubElement(case, "skipped", message=c.reason)
+    out = ET.SubElement(case, "system-out")
+    out.text = _details(f, c)
+    return outcome
 
 
 def _details(f: FileResult, c: CheckResult) -> str:
@@ -259,66 +293,22 @@ def sarif_report(files: list[FileResult]) -> dict[str, Any]:
     reason, located at the ``check:`` entry), one per problem of an invalid file (rule
     ``scenario``); checks that raised are tool execution notifications."""
     rule_ids = [*PROPERTIES, "scenario"]
-    rules = [
-        {
-            "id": rid,
-            "name": rid,
-            "shortDescription": {"text": RULES[rid]},
-            "defaultConfiguration": {"level": "error"},
-        }
-        for rid in rule_ids
-    ]
     results: list[dict[str, Any]] = []
     notifications: list[dict[str, Any]] = []
     for f in files:
         for p in f.problems:
-            results.append(
-                {
-                    "ruleId": "scenario",
-                    "ruleIndex": rule_ids.index("scenario"),
-                    "level": "error",
-                    "message": {"text": f"{p.field}: {p.message}" if p.field else p.message},
-                    "locations": [_location(p.file, p.line, p.column)],
-                }
-            )
+            results.append(_problem_result(p, rule_ids))
         for c in f.checks:
             if c.verdict is None:
-                notifications.append(
-                    {
-                        "level": "error",
-                        "message": {"text": f"{f.path}: {c.label}: {c.reason}"},
-                        "locations": [_location(f.path, c.line, c.column)],
-                    }
-                )
-                continue
-            if not c.failed:
-                continue
-            result: dict[str, Any] = {
-                "ruleId": c.spec.name,
-                "ruleIndex": rule_ids.index(c.spec.name),
-                "level": "error",
-                "message": {"text": f"{c.label}: {c.failure_message()}"},
-                "locations": [_location(f.path, c.line, c.column)],
-                "properties": {"status": c.status, "expect": c.expect, "property": c.label},
-            }
-            if c.trace_path is not None:
-                result["relatedLocations"] = [
-                    {
-                        "id": 1,
-                        "physicalLocation": {
-                            "artifactLocation": {"uri": artifact_uri(c.trace_path)}
-                        },
-                        "message": {"text": "counterexample trace (syncguard trace show)"},
-                    }
-                ]
-                result["properties"]["trace"] = c.trace_path
-            results.append(result)
+                notifications.append(_error_notification(f, c))
+            elif c.failed:
+                results.append(_failed_check_result(f, c, rule_ids))
     run: dict[str, Any] = {
         "tool": {
             "driver": {
                 "name": "syncguard",
                 "version": __version__,
-                "rules": rules,
+                "rules": _sarif_rules(rule_ids),
             }
         },
         "invocations": [
@@ -330,6 +320,61 @@ def sarif_report(files: list[FileResult]) -> dict[str, Any]:
         "results": results,
     }
     return {"$schema": SARIF_SCHEMA, "version": "2.1.0", "runs": [run]}
+
+
+def _sarif_rules(rule_ids: list[str]) -> list[dict[str, Any]]:
+    """The ``rules`` of the tool driver, in ``rule_ids`` order (results refer to them by index)."""
+    return [
+        {
+            "id": rid,
+            "name": rid,
+            "shortDescription": {"text": RULES[rid]},
+            "defaultConfiguration": {"level": "error"},
+        }
+        for rid in rule_ids
+    ]
+
+
+def _problem_result(p: Problem, rule_ids: list[str]) -> dict[str, Any]:
+    """The result of one problem of an invalid scenario file (rule ``scenario``)."""
+    return {
+        "ruleId": "scenario",
+        "ruleIndex": rule_ids.index("scenario"),
+        "level": "error",
+        "message": {"text": f"{p.field}: {p.message}" if p.field else p.message},
+        "locations": [_location(p.file, p.line, p.column)],
+    }
+
+
+def _error_notification(f: FileResult, c: CheckResult) -> dict[str, Any]:
+    """The tool execution notification of a check that raised (an error, not a verdict)."""
+    return {
+        "level": "error",
+        "message": {"text": f"{f.path}: {c.label}: {c.reason}"},
+        "locations": [_location(f.path, c.line, c.column)],
+    }
+
+
+def _failed_check_result(f: FileResult, c: CheckResult, rule_ids: list[str]) -> dict[str, Any]:
+    """The result of one failing check, located at its ``check:`` entry, with its trace."""
+    result: dict[str, Any] = {
+        "ruleId": c.spec.name,
+        "ruleIndex": rule_ids.index(c.spec.name),
+        "level": "error",
+        "message": {"text": f"{c.label}: {c.failure_message()}"},
+        "locations": [_location(f.path, c.line, c.column)],
+        "properties": {"status": c.status, "expect": c.expect, "property": c.label},
+    }
+    if c.trace_path is not None:
+        result["relatedLocations"] = [
+            {
+                "id": 1,
+                "physicalLocation": {"artifactLocation": {"uri": artifact_uri(c.trace_path)}},
+                "message": {"text": "counterexample trace (syncguard trace show)"},
+            }
+        ]
+        result["properties"]["trace"] = c.trace_path
+    return result
 
 
 __all__ = [
