@@ -359,3 +359,23 @@ def test_load_trace_types_the_header(traces: Path) -> None:
     assert [e.step for e in trace.events] == [e["step"] for e in data["disturbances"]]
     with pytest.raises(TraceError, match="no such file"):
         load_trace(traces / "missing.json")
+
+
+@pytest.mark.parametrize("command", ["replay", "render"])
+def test_a_trace_pointing_at_another_file_does_not_echo_it(
+    capsys: pytest.CaptureFixture[str], traces: Path, tmp_path: Path, command: str
+) -> None:
+    secret = tmp_path / "secret.txt"
+    secret.write_text("root:x:0:0:root:/root:/bin/bash\n", "utf-8")
+    data = _load(traces / SYNC)
+    data["scenario"]["path"] = str(secret)
+    tampered = _write(tmp_path / "tampered.json", data)
+    args = ["-o", str(tmp_path / "v.html")] if command == "render" else []
+    code, out, err = cli(capsys, "trace", command, str(tampered), *args)
+    assert code == 2
+    assert "root:x" not in out + err
+    assert f"scenario {secret} (named by the trace) is not a valid scenario file" in err
+    assert not (tmp_path / "v.html").exists()
+    # given by the user, its problems are shown as for any scenario
+    code, _, err = cli(capsys, "trace", command, str(tampered), *args, "--scenario", str(secret))
+    assert code == 2 and str(secret) in err

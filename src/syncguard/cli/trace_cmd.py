@@ -18,7 +18,8 @@ from rich.console import Console
 from syncguard.cli import helptext, output
 from syncguard.cli.common import load_or_exit, render_or_exit, write_file
 from syncguard.cli.exit_codes import BAD_INPUT, OK, VIOLATED
-from syncguard.model import TraceError
+from syncguard.model import ScenarioError, TraceError
+from syncguard.scenario import Scenario, load_scenario
 from syncguard.verifier import replay, trace_schema
 from syncguard.verifier.trace import Trace, check_schema, load_trace, parse_trace, read_json
 from syncguard.views.trace_table import header_lines, trace_table, violation_place
@@ -188,6 +189,21 @@ def find_scenario(recorded: str, sha256: str | None, trace_file: str) -> str | N
     return _shown(found[0]) if found else None
 
 
+def load_named_scenario(path: str, trace_file: str, given: bool) -> Scenario:
+    """Load the scenario of a trace. One the user ``given`` (``--scenario``) has its problems
+    printed as usual; one the trace named is not echoed — a tampered trace may point at any
+    file, whose content must not reach the terminal — and only its being invalid is said."""
+    if given:
+        return load_or_exit(path)
+    try:
+        return load_scenario(path)
+    except ScenarioError as exc:
+        raise _bad(
+            f"{trace_file}: scenario {path} (named by the trace) is not a valid scenario file "
+            f"({len(exc.problems)} problem(s); see them with: syncguard validate {path})"
+        ) from None
+
+
 def scenario_not_found(recorded: str, trace_file: str) -> str:
     """Why a trace's scenario was not found: what was tried, and the way out."""
     bases = scenario_bases(recorded, trace_file)
@@ -237,7 +253,7 @@ def replay_command(
         path = find_scenario(recorded, trace.scenario.sha256, trace_file)
         if path is None:
             raise _bad(scenario_not_found(recorded, trace_file))
-    sc = load_or_exit(path)
+    sc = load_named_scenario(path, trace_file, given=scenario is not None)
     out = output.stdout()
     result = replay(trace, sc.mission, sc.sha256)
     problems = list(result.problems)
@@ -343,7 +359,7 @@ def render_command(
             why = scenario_not_found(recorded, trace_file).removeprefix(f"{trace_file}: ")
             warnings.append(f"{why} for the map (it shows only the trace's nodes)")
     if path is not None:
-        sc = load_or_exit(path)
+        sc = load_named_scenario(path, trace_file, given=scenario is not None)
         mission = sc.mission
         if trace is not None and sc.sha256 != trace.scenario.sha256:
             warnings.append(f"scenario {path} changed since the trace was written (SHA-256)")
