@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import types
 from collections.abc import Iterable, Sequence
 from typing import Annotated, Any, Union, get_args, get_origin
@@ -10,6 +11,7 @@ from pydantic import BaseModel
 from pydantic_core import ErrorDetails
 
 from syncguard.model.exceptions import Problem
+from syncguard.scenario.schema import NAME_PATTERN
 from syncguard.scenario.suggest import nearest
 from syncguard.scenario.yaml_nodes import LocatedDocument, Path, format_path
 
@@ -156,6 +158,13 @@ def _message(root: type[BaseModel], error: ErrorDetails, path: Path, on_key: boo
     if kind == "literal_error":
         expected = str(ctx.get("expected", "")).replace("'", "").replace(" or ", ", ")
         return f"must be one of {expected}, not {describe(value)}"
+    if kind == "string_pattern_mismatch" and isinstance(value, str):
+        # the name itself is not echoed: its control characters would act on the terminal
+        bad = next((i, c) for i, c in enumerate(value) if not re.match(NAME_PATTERN, c))
+        return (
+            f"a name must not contain control characters (U+{ord(bad[1]):04X} at "
+            f"position {bad[0] + 1})"
+        )
     if kind == "too_short":
         if isinstance(value, str):
             return "must not be empty"

@@ -16,7 +16,11 @@ from syncguard.model.properties import PropertyName, Status
 
 FORMAT = "syncguard/1"
 
-Name = Annotated[str, Field(min_length=1)]
+NAME_PATTERN = "^[^\\x00-\\x1f\\x7f-\\x9f\\u202a-\\u202e\\u2066-\\u2069]+$"
+"""A name holds no control character (C0, DEL, C1) and no bidirectional override: names are
+printed to terminals, CI logs and pages, where such characters would act instead of show."""
+
+Name = Annotated[str, Field(min_length=1, pattern=NAME_PATTERN)]
 NonNegInt = Annotated[int, Field(ge=0)]
 PosInt = Annotated[int, Field(ge=1)]
 

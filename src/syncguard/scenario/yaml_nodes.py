@@ -12,6 +12,7 @@ located problems instead of being silently accepted.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -68,15 +69,25 @@ def format_path(path: Path) -> str:
     Returns
     -------
     str
-        For example ``agents.A1.energy.capacity`` or ``tasks[0].at[1]``.
+        For example ``agents.A1.energy.capacity`` or ``tasks[0].at[1]``; a key holding a
+        control character is shown escaped (``agents.U\\x1b[31m``), never raw.
     """
     out = ""
     for elem in path:
         if isinstance(elem, int) and not isinstance(elem, bool):
             out += f"[{elem}]"
         else:
-            out += ("." if out else "") + str(elem)
+            out += ("." if out else "") + _inert(str(elem))
     return out
+
+
+_CONTROL = re.compile("[\\x00-\\x1f\\x7f-\\x9f\\u202a-\\u202e\\u2066-\\u2069]")
+
+
+def _inert(text: str) -> str:
+    """``text`` with each control character or bidirectional override as a ``\\x..`` or
+    ``\\u....`` escape, so that printing it cannot act on a terminal."""
+    return _CONTROL.sub(lambda m: repr(m.group())[1:-1], text)
 
 
 def _short_path(path: Path, keep: int = 8) -> str:
