@@ -148,3 +148,21 @@ def test_hostile_json_is_bad_input_not_a_crash(tmp_path: Path, text: str, messag
     with pytest.raises(TraceError) as err:
         read_json(str(path))
     assert message in err.value.messages[0]
+
+
+@pytest.mark.parametrize("where", ["agents", "violation", "key"])
+def test_a_control_character_anywhere_in_a_trace_is_refused(where: str) -> None:
+    doc = _load(SAMPLE)
+    if where == "agents":
+        doc["agents"][0] += "\x1b[2J"
+    elif where == "violation":
+        doc["violation"]["what"] = "ok\u202eko"
+    else:
+        step = doc["steps"][0]["realized"]
+        first = next(iter(step))
+        step[first + "\x07"] = step.pop(first)
+    with pytest.raises(TraceError) as err:
+        parse_trace(doc, "t.json")
+    message = err.value.messages[0]
+    assert "control character" in message
+    assert "\x1b" not in message and "\u202e" not in message and "\x07" not in message

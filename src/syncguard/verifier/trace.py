@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import stat
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -310,6 +311,36 @@ def _states(data: Any) -> tuple[AgentState, ...]:
     return tuple(_state(s) for s in data)
 
 
+_CONTROL = re.compile("[\\x00-\\x1f\\x7f-\\x9f\\u202a-\\u202e\\u2066-\\u2069]")
+
+
+def _check_text(path: str, data: object) -> None:
+    """Refuse a control character or bidirectional override in any string (key or value) of
+    ``data``: the verifier writes none (scenario names cannot hold one), and ``trace show``
+    would print it to the terminal. Iterative: the depth is the parser's to bound."""
+    stack: list[tuple[tuple[str | int, ...], object]] = [((), data)]
+    while stack:
+        where, value = stack.pop()
+        items: list[tuple[str | int, object]] = []
+        if isinstance(value, dict):
+            items = list(value.items())
+        elif isinstance(value, list):
+            items = list(enumerate(value))
+        elif isinstance(value, str):
+            found = _CONTROL.search(value)
+            if found:
+                raise TraceError(
+                    [
+                        f"{path}: {_json_path(where)}: holds a control character "
+                        f"(U+{ord(found.group()):04X})"
+                    ]
+                )
+        for key, item in items:
+            if isinstance(key, str) and _CONTROL.search(key):
+                raise TraceError([f"{path}: {_json_path(where)}: a key holds a control character"])
+            stack.append(((*where, key), item))
+
+
 def records_from_data(
     steps: Any, agents: tuple[str, ...], path: str = "<run>"
 ) -> tuple[StepRecord, ...]:
@@ -436,6 +467,7 @@ def parse_trace(data: Any, path: str = "<trace>") -> Trace:
         raise TraceError([f"{path}: format: {data.get('format')!r} is not {FORMAT}"])
     check_schema(path, data)
     assert isinstance(data, dict)  # the schema says object
+    _check_text(path, data)
     sc, tool, planner, verdict = data["scenario"], data["tool"], data["planner"], data["verdict"]
     agents = tuple(data["agents"])
     decode = _Decoder(path, agents)
