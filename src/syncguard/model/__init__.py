@@ -5,6 +5,7 @@ from syncguard.model.agents import Agent, Energy, Recharge
 from syncguard.model.disturbance import DisturbanceEvent, Envelope
 from syncguard.model.envelope import check_event, disturbed_state, envelope_events
 from syncguard.model.exceptions import (
+    BudgetExceeded,
     DisturbanceError,
     InternalError,
     ModelError,
@@ -46,6 +47,7 @@ __all__ = [
     "AgentPlan",
     "AgentState",
     "AtRegion",
+    "BudgetExceeded",
     "DisturbanceError",
     "DisturbanceEvent",
     "Energy",

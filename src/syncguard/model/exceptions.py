@@ -69,5 +69,9 @@ class TraceError(SyncguardError, ValueError):
         super().__init__("\n".join(self.messages))
 
 
+class BudgetExceeded(SyncguardError, TimeoutError):
+    """A check ran out of its time budget; the verdict is ``unknown``, never a guess."""
+
+
 class InternalError(SyncguardError, RuntimeError):
     """A bug in syncguard: an invariant that should always hold did not."""

@@ -9,6 +9,7 @@ from dataclasses import replace
 from syncguard.executor import ExecState, Executor
 from syncguard.model import InternalError, Mission
 from syncguard.model.constraints import PlanningProblem
+from syncguard.model.exceptions import BudgetExceeded
 from syncguard.model.properties import PropertySpec
 from syncguard.planner import Infeasible, Solution
 from syncguard.planner.cache import CachingPlanner, solve_once
@@ -16,7 +17,7 @@ from syncguard.scenario import Scenario
 from syncguard.verifier.properties import judge, planned_by
 from syncguard.verifier.recoverability import survey, undisturbed_run
 from syncguard.verifier.replay import replay
-from syncguard.verifier.search import BudgetExceeded, SearchCounts, explore
+from syncguard.verifier.search import SearchCounts, explore
 from syncguard.verifier.trace import TraceScenario, build_trace
 from syncguard.verifier.verdict import (
     CheckContext,

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 
 from syncguard.executor import ExecState, Executor, StepRecord
 from syncguard.model import DisturbanceError, DisturbanceEvent, Mission, next_sync_step
+from syncguard.model.exceptions import BudgetExceeded
 from syncguard.model.properties import PropertySpec
-from syncguard.verifier.search import BudgetExceeded
 from syncguard.verifier.verdict import RecoveryRow, Violation
 
 

@@ -17,13 +17,10 @@ from dataclasses import dataclass, field
 
 from syncguard.executor import ExecState, Executor
 from syncguard.model import DisturbanceError, DisturbanceEvent, Mission
+from syncguard.model.exceptions import BudgetExceeded
 from syncguard.model.properties import PropertySpec
 from syncguard.planner.cache import CachingPlanner
 from syncguard.verifier.properties import PENDING, Judgement, judge
-
-
-class BudgetExceeded(Exception):
-    """The search ran out of its budget (time or states)."""
 
 
 @dataclass
