@@ -305,3 +305,105 @@ def random_trajectory(
 
 def as_states(joint: Joint) -> tuple[AgentState, ...]:
     return tuple(AgentState(node, energy) for node, energy in joint)
+
+
+# -- every feasible plan (for the canonical order) --------------------------------------------
+
+
+def all_plans(problem: PlanningProblem, limit: int = 20_000) -> list[list[Joint]] | None:
+    """Every joint trajectory answering ``problem`` (from ``problem.step`` to the horizon), or
+    ``None`` if there are more than ``limit`` of them.
+
+    A forward pass over ``(joint, visited-site mask)`` counts the trajectories; a backward pass
+    keeps the pairs that reach the full mask at the horizon; a depth-first walk over those lists
+    the trajectories (each walk ends in a plan, so the walk costs what the plans do).
+    """
+    mission = problem.mission
+    model = Model(mission)
+    k, horizon = problem.step, mission.horizon
+    names = [a.name for a in mission.agents]
+    frozen: dict[int, list[tuple[int, Local]]] = {}
+    for phi in problem.frozen:
+        i = names.index(phi.agent)
+        for j, s in enumerate(phi.states):
+            frozen.setdefault(phi.first + j, []).append((i, (s.node, s.energy)))
+    psi: dict[int, list[int]] = {}
+    for req in problem.sync:
+        psi.setdefault(req.step, []).append(names.index(req.agent))
+
+    def allowed(t: int, joint: Joint) -> bool:
+        if any(joint[i] != s for i, s in frozen.get(t, ())):
+            return False
+        return all(model.in_sync(i, joint) for i in psi.get(t, ()))
+
+    sites = [
+        (frozenset(s.nodes), None if s.kinds is None else frozenset(s.kinds)) for s in problem.sites
+    ]
+    full = (1 << len(sites)) - 1
+    start = to_joint(problem.start)
+    if not allowed(k, start):
+        return []
+    Node = tuple[Joint, int]
+    layers: list[dict[Node, int]] = [{(start, model.site_mask(sites, start)): 1}]
+    for t in range(k + 1, horizon + 1):
+        layer: dict[Node, int] = {}
+        for (joint, mask), count in layers[-1].items():
+            for nxt, _ in model.successors(joint):
+                if allowed(t, nxt):
+                    key = (nxt, mask | model.site_mask(sites, nxt))
+                    layer[key] = layer.get(key, 0) + count
+        layers.append(layer)
+    if sum(c for (_, mask), c in layers[-1].items() if mask == full) > limit:
+        return None
+    useful: list[set[Node]] = [set() for _ in layers]
+    useful[-1] = {n for n in layers[-1] if n[1] == full}
+    for t in range(len(layers) - 2, -1, -1):
+        later = useful[t + 1]
+        for joint, mask in layers[t]:
+            nexts = (
+                (nxt, mask | model.site_mask(sites, nxt))
+                for nxt, _ in model.successors(joint)
+                if allowed(k + t + 1, nxt)
+            )
+            if any(n in later for n in nexts):
+                useful[t].add((joint, mask))
+    out: list[list[Joint]] = []
+
+    def walk(path: list[Joint], mask: int) -> None:
+        t = len(path) - 1
+        if t == len(layers) - 1:
+            out.append(list(path))
+            return
+        for nxt, _ in model.successors(path[-1]):
+            m2 = mask | model.site_mask(sites, nxt)
+            if (nxt, m2) in useful[t + 1] and allowed(k + t + 1, nxt):
+                path.append(nxt)
+                walk(path, m2)
+                path.pop()
+
+    if useful[0]:
+        walk([start], model.site_mask(sites, start))
+    return out
+
+
+def joints_cost(problem: PlanningProblem, joints: list[Joint]) -> tuple[int, int]:
+    """``(makespan, energy)`` of a trajectory from :func:`all_plans`, by hand."""
+    model = Model(problem.mission)
+    energy = 0
+    for a, b in itertools.pairwise(joints):
+        spent = model.step_cost(a, b)
+        assert spent is not None
+        energy += spent
+    visits = []
+    for s in problem.sites:
+        visits.append(
+            next(
+                t
+                for t, joint in enumerate(joints, start=problem.step)
+                if any(
+                    node in s.nodes and (s.kinds is None or spec.kind in s.kinds)
+                    for spec, (node, _) in zip(model.specs, joint, strict=True)
+                )
+            )
+        )
+    return max(visits, default=problem.step), energy

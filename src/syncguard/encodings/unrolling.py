@@ -139,6 +139,64 @@ class Unrolling:
             lines.append(f"(assert (=> {guard} ((_ pble {bound} {coeffs}) {lits})))")
         return guard, "\n".join(lines)
 
+    def move(self, i: int, t: int) -> Lit:
+        """``mv{i}_{t}``: agent ``i`` changes node during ``t → t+1`` (declared on first use
+        with :meth:`moves`)."""
+        return f"mv{i}_{t}"
+
+    def moves(self) -> str:
+        """Declare the move literals ``mv{i}_{t}`` of every agent and step (call once)."""
+        out: list[str] = []
+        for i in range(len(self.problem.mission.agents)):
+            for t in range(self.first, self.horizon):
+                mv = self.move(i, t)
+                out.append(f"(declare-const {mv} Bool)")
+                nxt = set(self._dom(i, t + 1))
+                for v in self._dom(i, t):
+                    here = f"(not p{i}_{t}_{v})"
+                    if v in nxt:
+                        there = f"p{i}_{t + 1}_{v}"
+                        out.append(_clause([here, there, mv]))
+                        out.append(_clause([here, _neg(there), _neg(mv)]))
+                    else:
+                        out.append(_clause([here, mv]))
+        return "\n".join(line for line in out if line)
+
+    def fix(self, lits: list[Lit]) -> tuple[str, str]:
+        """A guard and the assertions "every literal of ``lits`` holds"."""
+        guard = self._new_guard("fixed prefix of the tie-break")
+        lines = [f"(declare-const {guard} Bool)"]
+        lines += [_clause([_neg(guard), lit]) for lit in lits]
+        return guard, "\n".join(lines)
+
+    def lex_smaller(self, entries: list[tuple[Lit, list[Lit]]]) -> tuple[str, str]:
+        """A guard and the assertions "the model is lexicographically smaller than a reference".
+
+        ``entries[j] = (same, better)``: ``same`` holds when position ``j`` equals the
+        reference, ``better`` lists the literals of the values ranked before it. Under the
+        guard some position ``j`` has a better value while every earlier one is the same."""
+        guard = self._new_guard("lexicographic tie-break")
+        n = guard[1:]
+        lines = [f"(declare-const {guard} Bool)"]
+        options: list[str] = []
+        for j, (_, better) in enumerate(entries):
+            if j > 0:
+                # lq{j}: positions 0 .. j-1 all equal the reference
+                q = f"lq{n}_{j}"
+                lines.append(f"(declare-const {q} Bool)")
+                lines.append(_clause([f"(not {q})", entries[j - 1][0]]))
+                if j > 1:
+                    lines.append(_clause([f"(not {q})", f"lq{n}_{j - 1}"]))
+            if better:
+                s = f"ls{n}_{j}"
+                lines.append(f"(declare-const {s} Bool)")
+                lines.append(_clause([f"(not {s})", *better]))
+                if j > 0:
+                    lines.append(_clause([f"(not {s})", f"lq{n}_{j}"]))
+                options.append(s)
+        lines.append(_clause([f"(not {guard})", *options]))
+        return guard, "\n".join(lines)
+
     # -- domains --------------------------------------------------------------------------
     def _domains(self) -> None:
         p = self.problem

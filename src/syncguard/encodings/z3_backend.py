@@ -9,6 +9,7 @@ this module, and ``unknown`` is never turned into a Boolean.
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
 
@@ -44,14 +45,26 @@ class Z3Session:
     timeout_ms
         Per-query time limit given to z3 (a hint: callers that need a hard stop isolate the
         session in a process).
+    options
+        Further z3 solver parameters (e.g. ``{"phase": "random"}``); the tests use them to
+        stand in for another z3 release when checking that 𝒪's canonical plan does not
+        depend on the solver.
     """
 
-    def __init__(self, text: str, *, seed: int = 0, timeout_ms: int | None = None) -> None:
+    def __init__(
+        self,
+        text: str,
+        *,
+        seed: int = 0,
+        timeout_ms: int | None = None,
+        options: Mapping[str, object] | None = None,
+    ) -> None:
         self._ctx = z3.Context()
         self._solver = z3.SolverFor("QF_FD", ctx=self._ctx)
         params: dict[str, object] = {"random_seed": seed}
         if timeout_ms is not None:
             params["timeout"] = int(timeout_ms)
+        params.update(options or {})
         self._solver.set(**params)
         self._solver.from_string(text)
         self._model_text: str | None = None

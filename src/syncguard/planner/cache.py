@@ -13,23 +13,25 @@ from syncguard.planner.algorithms import planning_problem
 from syncguard.planner.oracle import Infeasible, Result, Solution, Unknown, solve
 from syncguard.planner.planner import SyncPlanner, response_of
 
-_ANSWERS: dict[tuple[PlanningProblem, int], Solution | Infeasible] = {}
+_ANSWERS: dict[tuple[PlanningProblem, int, bool], Solution | Infeasible] = {}
 _ANSWERS_MAX = 50_000
 
 
-def solve_once(problem: PlanningProblem, *, seed: int, timeout_ms: int | None) -> Result:
+def solve_once(
+    problem: PlanningProblem, *, seed: int, timeout_ms: int | None, canonical: bool = False
+) -> Result:
     """𝒪's answer to ``problem``, solved once per process.
 
     𝒪 is a function of its problem (and seed), so the checks of one ``verify`` run — which share
     a worker process — ask z3 for τ^0 once instead of once per check. Only final answers are
     kept (an optimal plan, or infeasibility): an answer cut short by a budget depends on the
-    budget, not only on the problem.
+    budget, not only on the problem. ``canonical`` is :func:`solve`'s (part of the key).
     """
-    key = (problem, seed)
+    key = (problem, seed, canonical)
     found = _ANSWERS.get(key)
     if found is not None:
         return found
-    result = solve(problem, seed=seed, timeout_ms=timeout_ms)
+    result = solve(problem, seed=seed, timeout_ms=timeout_ms, canonical=canonical)
     if isinstance(result, Infeasible) or (isinstance(result, Solution) and result.optimal):
         if len(_ANSWERS) >= _ANSWERS_MAX:
             _ANSWERS.clear()

@@ -31,7 +31,8 @@ class SolveStats:
 
 @dataclass(frozen=True)
 class Solution:
-    """An optimal plan (``optimal`` is false when a budget cut the optimization short)."""
+    """An optimal plan (``optimal`` is false when a budget cut the optimization, or the
+    canonical tie-break, short)."""
 
     plan: JointPlan
     objective: str
@@ -81,8 +82,17 @@ def solve(
     seed: int = 0,
     timeout_ms: int | None = None,
     site_chain: bool = False,
+    canonical: bool = False,
 ) -> Result:
     """Run 𝒪 on ``problem``.
+
+    With ``canonical`` the plan is the first feasible plan in the total order of
+    docs/semantics.md, "The canonical plan": least objective, then lexicographically by
+    agent in scenario order, an agent's waits (latest step first: a wait is preferred to a
+    move), then its nodes (steps ascending, in graph order). The exception is a hint (the
+    previous plan's tail, part of the problem) that still answers the problem with the
+    optimal objective value: it is returned as it is. No solver release, seed or setting can
+    change the plan.
 
     Parameters
     ----------
@@ -96,6 +106,11 @@ def solve(
     site_chain
         Encode sites with "visited by step t" chains, or (default, measured faster in
         benchmarks/RESULTS.md) one flat clause per site and bound.
+    canonical
+        Return the canonical plan. Not yet the default: it costs 7–15× on a first call
+        (benchmarks/RESULTS.md); ``False`` (default) returns an optimal plan, whichever z3
+        finds first, so which of several optimal plans comes back may depend on the z3
+        release (hence the pinned range in pyproject.toml).
 
     Returns
     -------
@@ -129,7 +144,127 @@ def solve(
             return _explain(problem, seed, timeout_ms, clock)
         best = _decoded(problem, unrolling, session)
     best, value, optimal = _minimize(problem, unrolling, session, guards, clock, best)
+    if canonical and optimal and best is not hint:
+        best, optimal = _canonical(problem, unrolling, session, guards, clock, best, value)
     return Solution(best, problem.objective, value, optimal, clock.stats())
+
+
+class _Cut(Exception):
+    """The solver gave no answer during the tie-break: the plan is not proven canonical."""
+
+
+def _canonical(
+    problem: PlanningProblem,
+    unrolling: Unrolling,
+    session: Z3Session,
+    guards: tuple[str, ...],
+    clock: _Clock,
+    best: JointPlan,
+    value: int,
+) -> tuple[JointPlan, bool]:
+    """From an objective-optimal ``best``, the first plan of the canonical order (the
+    tie-break of :class:`_TieBreak`). Every step is settled by the solver's sat/unsat answers
+    alone, never by which model it returns. Returns the plan and whether it is proven first
+    (false when a budget ran out)."""
+    t0 = time.perf_counter()
+    bound = unrolling.makespan_bound if problem.objective == "makespan" else unrolling.energy_bound
+    fixed, text = bound(value)
+    session.add(text + "\n" + unrolling.moves())
+    clock.build += time.perf_counter() - t0
+    tie = _TieBreak(problem, unrolling, session, (*guards, fixed), clock, best)
+    try:
+        tie.solve(0, len(tie.items))
+    except _Cut:
+        return tie.best, False
+    return tie.best, True
+
+
+_Item = tuple[bool, int, int]
+"""A position of the tie-break: ``(is_node, agent, step)``; a wait item is the transition
+``step → step + 1``, a node item the agent's node at ``step``."""
+
+
+class _TieBreak:
+    """The lexicographic tie-break of docs/semantics.md, "The canonical plan".
+
+    Agents in scenario order; for each agent, first its waits, latest step first (a plan that
+    waits at a later step comes first: the agent does its moves early and then waits, rather
+    than idling first or wandering at the end), then its nodes, steps ascending, by the
+    graph's node order. Items fixed by the domains (one node on both sides) are skipped: every
+    plan agrees on them.
+
+    ``solve(a, b)`` asks once whether some plan that keeps the fixed items ``[0, a)`` is
+    lexicographically smaller on ``[a, b)``: unsat fixes the whole range at once (the cheap,
+    usual case); sat gives a smaller plan, and the two halves are settled in turn.
+    """
+
+    def __init__(
+        self,
+        problem: PlanningProblem,
+        unrolling: Unrolling,
+        session: Z3Session,
+        base: tuple[str, ...],
+        clock: _Clock,
+        best: JointPlan,
+    ) -> None:
+        self.problem = problem
+        self.unrolling = unrolling
+        self.session = session
+        self.base = base
+        self.clock = clock
+        self.best = best
+        self.prefix: list[str] = []
+        k, h = problem.step, problem.mission.horizon
+        dom = unrolling.domains
+        self.items: list[_Item] = []
+        for i in range(len(problem.mission.agents)):
+            self.items += [
+                (False, i, t)
+                for t in range(h - 1, k - 1, -1)
+                if len(dom[i][t - k]) > 1 or len(dom[i][t + 1 - k]) > 1
+            ]
+            self.items += [(True, i, t) for t in range(k + 1, h + 1) if len(dom[i][t - k]) > 1]
+
+    def _node(self, i: int, t: int) -> int:
+        m = self.problem.mission
+        return m.graph.index(self.best.project(m.agents[i].name).at(t).node)
+
+    def _entry(self, item: _Item) -> tuple[str, list[str]]:
+        """The item's literal "as in ``best``" and the literals of the values ranked before."""
+        is_node, i, t = item
+        u = self.unrolling
+        if is_node:
+            here = self._node(i, t)
+            better = [v for v in u.domains[i][t - self.problem.step] if v < here]
+            return u.pos(i, t, here), [u.pos(i, t, v) for v in better]
+        mv = u.move(i, t)
+        if self._node(i, t) == self._node(i, t + 1):
+            return f"(not {mv})", []
+        return mv, [f"(not {mv})"]
+
+    def solve(self, a: int, b: int) -> None:
+        while a < b:
+            entries = [self._entry(self.items[j]) for j in range(a, b)]
+            if not any(better for _, better in entries):
+                break  # already first at every item of the range
+            t0 = time.perf_counter()
+            guard, text = self.unrolling.lex_smaller(entries)
+            self.session.add(text)
+            self.clock.build += time.perf_counter() - t0
+            answer = _check(self.session, (*self.base, *self.prefix, guard), self.clock)
+            if answer == "unknown":
+                raise _Cut
+            if answer == "unsat":
+                break
+            self.best = _decoded(self.problem, self.unrolling, self.session)
+            if b - a > 1:
+                mid = (a + b) // 2
+                self.solve(a, mid)
+                self.solve(mid, b)
+                return
+        guard, text = self.unrolling.fix([self._entry(self.items[j])[0] for j in range(a, b)])
+        self.session.add(text)
+        self.prefix.append(guard)
 
 
 def _proven_hint_makespan(
