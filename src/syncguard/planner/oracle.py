@@ -7,10 +7,11 @@ Every plan the encodings return is checked by :func:`syncguard.model.constraints
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from syncguard.encodings import Unrolling, Z3Session, decode_plan
-from syncguard.model import InternalError, JointPlan, PlanError
+from syncguard.model import InternalError, JointPlan, PlanError, next_nodes
 from syncguard.model.constraints import (
     PlanningProblem,
     check_solution,
@@ -107,7 +108,7 @@ def solve(
         Encode sites with "visited by step t" chains, or (default, measured faster in
         benchmarks/RESULTS.md) one flat clause per site and bound.
     canonical
-        Return the canonical plan. Not yet the default: it costs 7–15× on a first call
+        Return the canonical plan. Not yet the default: it costs 1.5–1.8× on a first call
         (benchmarks/RESULTS.md); ``False`` (default) returns an optimal plan, whichever z3
         finds first, so which of several optimal plans comes back may depend on the z3
         release (hence the pinned range in pyproject.toml).
@@ -135,6 +136,8 @@ def solve(
     session = Z3Session(unrolling.text, seed=seed, timeout_ms=timeout_ms)
     clock.build += time.perf_counter() - t0
     guards = (*unrolling.site_guards, *unrolling.frozen_guards, *unrolling.sync_guards)
+    if canonical:
+        return _solve_canonical(problem, unrolling, session, guards, clock, hint, seed, timeout_ms)
     best = hint
     if best is None:
         answer = _check(session, guards, clock)
@@ -144,9 +147,124 @@ def solve(
             return _explain(problem, seed, timeout_ms, clock)
         best = _decoded(problem, unrolling, session)
     best, value, optimal = _minimize(problem, unrolling, session, guards, clock, best)
-    if canonical and optimal and best is not hint:
-        best, optimal = _canonical(problem, unrolling, session, guards, clock, best, value)
     return Solution(best, problem.objective, value, optimal, clock.stats())
+
+
+def _solve_canonical(
+    problem: PlanningProblem,
+    unrolling: Unrolling,
+    session: Z3Session,
+    guards: tuple[str, ...],
+    clock: _Clock,
+    hint: JointPlan | None,
+    seed: int,
+    timeout_ms: int | None,
+) -> Result:
+    """:func:`solve` with ``canonical``: the objective's optimum, then the tie-break.
+
+    Which model z3 returns only changes the cost: the optimum is settled by bounds and the
+    tie-break by unsat answers and strict improvements."""
+    t0 = time.perf_counter()
+    models = _Models(problem, unrolling, session)
+    clock.build += time.perf_counter() - t0
+    low: int | None = None
+    if hint is None and problem.objective == "makespan":
+        # the domains' lower bound is usually the optimum: one query settles it
+        lower = unrolling.makespan_lower_bound()
+        if lower is not None:
+            t0 = time.perf_counter()
+            fixed, text = unrolling.makespan_bound(lower)
+            session.add(text)
+            clock.build += time.perf_counter() - t0
+            answer = _check(session, (*guards, fixed), clock)
+            if answer == "unknown":
+                return Unknown(session.last_reason, clock.stats())
+            if answer == "sat":
+                models.take()
+                value = _objective_value(problem, models.plan())
+                plan, optimal = _canonical(
+                    problem, unrolling, session, guards, clock, models, value, fixed
+                )
+                return Solution(plan, problem.objective, value, optimal, clock.stats())
+            low = lower
+    best = hint
+    if best is None:
+        answer = _check(session, guards, clock)
+        if answer == "unknown":
+            return Unknown(session.last_reason, clock.stats())
+        if answer == "unsat":
+            return _explain(problem, seed, timeout_ms, clock)
+        models.take()
+        best = models.plan()
+    best, value, optimal = _minimize(
+        problem, unrolling, session, guards, clock, best, low=low, decode=models
+    )
+    if optimal and best is not hint:
+        best, optimal = _canonical(problem, unrolling, session, guards, clock, models, value)
+    return Solution(best, problem.objective, value, optimal, clock.stats())
+
+
+class _Models:
+    """The models of a canonical solve, read with one compiled evaluation each (positions and
+    energies) instead of printing the whole model; ``nodes[i][t - k]`` is the last taken
+    model's node index of agent ``i`` at step ``t``."""
+
+    def __init__(self, problem: PlanningProblem, unrolling: Unrolling, session: Z3Session):
+        self.problem = problem
+        self.unrolling = unrolling
+        self.session = session
+        m = problem.mission
+        k, h = problem.step, m.horizon
+        u = unrolling
+        digits: list[list[tuple[str, int]]] = []
+        for i in range(len(m.agents)):
+            digits += [[(u.pos(i, t, v), v) for v in u.domains[i][t - k]] for t in range(k, h + 1)]
+        for i, agent in enumerate(m.agents):
+            if agent.energy is not None:
+                cap = agent.energy.capacity
+                digits += [
+                    [(f"e{i}_{t}_{j}", 1) for j in range(1, cap + 1)] for t in range(k, h + 1)
+                ]
+        self.reader = session.reader(digits)
+        self.nodes: list[list[int]] = []
+        self.energies: dict[int, list[int]] = {}
+        self._plan: JointPlan | None = None
+
+    def take(self) -> None:
+        """Read the session's last model (it must be sat)."""
+        m = self.problem.mission
+        n = self.problem.mission.horizon - self.problem.step + 1
+        values = self.session.read(self.reader)
+        self.nodes = [values[i * n : (i + 1) * n] for i in range(len(m.agents))]
+        rest = values[len(m.agents) * n :]
+        self.energies = {}
+        for i, agent in enumerate(m.agents):
+            if agent.energy is not None:
+                self.energies[i], rest = rest[:n], rest[n:]
+        self._plan = None
+
+    def plan(self) -> JointPlan:
+        """The last taken model as a plan, checked with the model's rules."""
+        if self._plan is None:
+            k = self.problem.step
+            true = {
+                self.unrolling.pos(i, k + d, v)
+                for i, row in enumerate(self.nodes)
+                for d, v in enumerate(row)
+            }
+            for i, row in self.energies.items():
+                true.update(f"e{i}_{k + d}_{j}" for d, e in enumerate(row) for j in range(1, e + 1))
+            try:
+                plan = decode_plan(self.unrolling, frozenset(true))
+                check_solution(self.problem, plan)
+            except (PlanError, ValueError) as exc:
+                raise InternalError(f"the encodings returned an invalid plan: {exc}") from exc
+            self._plan = plan
+        return self._plan
+
+    def __call__(self) -> JointPlan:
+        self.take()
+        return self.plan()
 
 
 class _Cut(Exception):
@@ -159,24 +277,31 @@ def _canonical(
     session: Z3Session,
     guards: tuple[str, ...],
     clock: _Clock,
-    best: JointPlan,
+    models: _Models,
     value: int,
+    fixed: str | None = None,
 ) -> tuple[JointPlan, bool]:
-    """From an objective-optimal ``best``, the first plan of the canonical order (the
-    tie-break of :class:`_TieBreak`). Every step is settled by the solver's sat/unsat answers
-    alone, never by which model it returns. Returns the plan and whether it is proven first
+    """From the objective-optimal model last taken by ``models``, the first plan of the
+    canonical order (the tie-break of :class:`_TieBreak`). Every step is settled by the
+    solver's sat/unsat answers alone, never by which model it returns. ``fixed``: a guard that
+    already bounds the objective by ``value``. Returns the plan and whether it is proven first
     (false when a budget ran out)."""
     t0 = time.perf_counter()
-    bound = unrolling.makespan_bound if problem.objective == "makespan" else unrolling.energy_bound
-    fixed, text = bound(value)
-    session.add(text + "\n" + unrolling.moves())
+    text = unrolling.moves()
+    if fixed is None:
+        bound = (
+            unrolling.makespan_bound if problem.objective == "makespan" else unrolling.energy_bound
+        )
+        fixed, more = bound(value)
+        text = more + "\n" + text
+    session.add(text)
     clock.build += time.perf_counter() - t0
-    tie = _TieBreak(problem, unrolling, session, (*guards, fixed), clock, best)
+    tie = _TieBreak(problem, unrolling, session, (*guards, fixed), clock, models)
     try:
-        tie.solve(0, len(tie.items))
+        tie.solve()
     except _Cut:
-        return tie.best, False
-    return tie.best, True
+        return models.plan(), False
+    return models.plan(), True
 
 
 _Item = tuple[bool, int, int]
@@ -193,9 +318,12 @@ class _TieBreak:
     graph's node order. Items fixed by the domains (one node on both sides) are skipped: every
     plan agrees on them.
 
-    ``solve(a, b)`` asks once whether some plan that keeps the fixed items ``[0, a)`` is
-    lexicographically smaller on ``[a, b)``: unsat fixes the whole range at once (the cheap,
-    usual case); sat gives a smaller plan, and the two halves are settled in turn.
+    :meth:`solve` settles the items in order, one section (an agent's waits, then its nodes)
+    at a time. An item whose value in the current model cannot be beaten once the earlier
+    items are settled (a wait; a node with no smaller successor of the settled node before
+    it) is settled without a question; otherwise a question under the settled items either is
+    unsat (settling a range at once) or gives a smaller model. No decision depends on which
+    model the solver returns.
     """
 
     def __init__(
@@ -205,14 +333,14 @@ class _TieBreak:
         session: Z3Session,
         base: tuple[str, ...],
         clock: _Clock,
-        best: JointPlan,
+        models: _Models,
     ) -> None:
         self.problem = problem
         self.unrolling = unrolling
         self.session = session
         self.base = base
         self.clock = clock
-        self.best = best
+        self.models = models
         self.prefix: list[str] = []
         k, h = problem.step, problem.mission.horizon
         dom = unrolling.domains
@@ -224,47 +352,131 @@ class _TieBreak:
                 if len(dom[i][t - k]) > 1 or len(dom[i][t + 1 - k]) > 1
             ]
             self.items += [(True, i, t) for t in range(k + 1, h + 1) if len(dom[i][t - k]) > 1]
+        self.sections: list[tuple[int, int]] = []
+        for n, item in enumerate(self.items):
+            if n == 0 or item[:2] != self.items[n - 1][:2]:
+                self.sections.append((n, n + 1))
+            else:
+                self.sections[-1] = (self.sections[-1][0], n + 1)
+        g = problem.mission.graph
+        self.succ = [
+            {g.index(v): {g.index(u) for u in next_nodes(agent, g, v)} for v in g.nodes}
+            for agent in problem.mission.agents
+        ]
 
     def _node(self, i: int, t: int) -> int:
-        m = self.problem.mission
-        return m.graph.index(self.best.project(m.agents[i].name).at(t).node)
+        return self.models.nodes[i][t - self.problem.step]
 
     def _entry(self, item: _Item) -> tuple[str, list[str]]:
-        """The item's literal "as in ``best``" and the literals of the values ranked before."""
+        """The item's literal "as in the best model" and the literals of the values ranked
+        before."""
         is_node, i, t = item
         u = self.unrolling
         if is_node:
             here = self._node(i, t)
-            better = [v for v in u.domains[i][t - self.problem.step] if v < here]
+            # every question keeps the agent's waits and its node at t - 1 (earlier items) as
+            # in the model, so only the successors of that node that keep the wait or the
+            # move can be better: other values are unsat by construction, not worth a question
+            before = self._node(i, t - 1)
+            if before == here:
+                return u.pos(i, t, here), []
+            better = [v for v in self.succ[i][before] if v < here and v != before]
             return u.pos(i, t, here), [u.pos(i, t, v) for v in better]
         mv = u.move(i, t)
         if self._node(i, t) == self._node(i, t + 1):
             return f"(not {mv})", []
         return mv, [f"(not {mv})"]
 
-    def solve(self, a: int, b: int) -> None:
-        while a < b:
-            entries = [self._entry(self.items[j]) for j in range(a, b)]
-            if not any(better for _, better in entries):
-                break  # already first at every item of the range
-            t0 = time.perf_counter()
-            guard, text = self.unrolling.lex_smaller(entries)
+    def solve(self) -> None:
+        for a, b in self.sections:
+            if self.items[a][0]:
+                self._settle_nodes(a, b)
+            else:
+                self._settle_waits(a, b)
+
+    def _ask(self, guard: str) -> bool:
+        """Is there a plan with the settled items and ``guard``? (sat: its model is taken)"""
+        answer = _check(self.session, (*self.base, *self.prefix, guard), self.clock)
+        if answer == "unknown":
+            raise _Cut
+        if answer == "sat":
+            self.models.take()
+        return answer == "sat"
+
+    def _fix(self, lits: list[str]) -> None:
+        if lits:
+            guard, text = self.unrolling.fix(lits)
             self.session.add(text)
-            self.clock.build += time.perf_counter() - t0
-            answer = _check(self.session, (*self.base, *self.prefix, guard), self.clock)
-            if answer == "unknown":
-                raise _Cut
-            if answer == "unsat":
+            self.prefix.append(guard)
+
+    def _skip(self, j: int, b: int) -> int:
+        """Settle, without a question, the items from ``j`` on where no better value exists
+        once the earlier items are settled (the model's value is then the first plan's):
+        returns the first item that has one."""
+        same: list[str] = []
+        while j < b:
+            lit, better = self._entry(self.items[j])
+            if better:
                 break
-            self.best = _decoded(self.problem, self.unrolling, self.session)
-            if b - a > 1:
-                mid = (a + b) // 2
-                self.solve(a, mid)
-                self.solve(mid, b)
-                return
-        guard, text = self.unrolling.fix([self._entry(self.items[j])[0] for j in range(a, b)])
+            same.append(lit)
+            j += 1
+        self._fix(same)
+        return j
+
+    def _lex(self, j: int, b: int) -> bool:
+        """Is some plan lexicographically smaller on ``[j, b)``? unsat settles the range."""
+        entries = [self._entry(self.items[n]) for n in range(j, b)]
+        t0 = time.perf_counter()
+        guard, text = self.unrolling.lex_smaller(entries)
         self.session.add(text)
-        self.prefix.append(guard)
+        self.clock.build += time.perf_counter() - t0
+        if self._ask(guard):
+            return True
+        self._fix([lit for lit, _ in entries])
+        return False
+
+    def _settle_waits(self, a: int, b: int) -> None:
+        """An agent's waits, latest first. The first plan waits on the longest run of items
+        it can, so ask "waits on all of ``[j, e)``" with a window that doubles after sat and
+        halves after unsat (the solver's models improve a step at a time when only asked for
+        something smaller); an unsat on one item settles a move there. After each move, one
+        question on the whole rest of the section: unsat (the model is already first there,
+        the usual case once the moves are early) settles it all."""
+        j, w = a, b - a
+        while True:
+            j = self._skip(j, b)
+            if j == b:
+                return
+            e = min(b, j + w)
+            guard, text = self.unrolling.fix(
+                [f"(not {self.unrolling.move(i, t)})" for _, i, t in self.items[j:e]]
+            )
+            self.session.add(text)
+            if self._ask(guard):
+                w *= 2
+                continue
+            if e - j > 1:
+                w = max(1, (e - j) // 2)
+                continue
+            self._fix([self._entry(self.items[j])[0]])  # it must move there
+            j, w = j + 1, 1
+            j = self._skip(j, b)
+            if j < b and not self._lex(j, b):
+                return
+
+    def _settle_nodes(self, a: int, b: int) -> None:
+        """An agent's nodes: "lexicographically smaller on ``[j, e)``?" with a window that
+        doubles after unsat (which settles it) and halves after sat (a smaller model)."""
+        j, w = a, b - a
+        while True:
+            j = self._skip(j, b)
+            if j == b:
+                return
+            e = min(b, j + w)
+            if self._lex(j, e):
+                w = max(1, w // 2)
+            else:
+                j, w = e, w * 2
 
 
 def _proven_hint_makespan(
@@ -294,15 +506,25 @@ def _minimize(
     guards: tuple[str, ...],
     clock: _Clock,
     best: JointPlan,
+    *,
+    low: int | None = None,
+    decode: Callable[[], JointPlan] | None = None,
 ) -> tuple[JointPlan, int, bool]:
     """Improve the plan ``best`` to an optimal one with bounds on the objective.
+
+    ``low``: a makespan known to be infeasible (default: below the first step any site can be
+    visited); ``decode`` reads a sat model (default: the whole model, printed).
 
     Returns the best plan found, its objective value, and whether it is proven optimal (false
     when the solver gave no answer for a bound).
     """
     if problem.objective == "makespan":
-        lower = max((steps[0][0] for steps in unrolling.site_steps if steps), default=problem.step)
-        low, bound = lower - 1, unrolling.makespan_bound
+        if low is None:
+            lower = max(
+                (steps[0][0] for steps in unrolling.site_steps if steps), default=problem.step
+            )
+            low = lower - 1
+        bound = unrolling.makespan_bound
     else:
         low, bound = -1, unrolling.energy_bound
     high = _objective_value(problem, best)
@@ -318,7 +540,7 @@ def _minimize(
         clock.build += time.perf_counter() - t0
         answer = _check(session, (*guards, guard), clock)
         if answer == "sat":
-            best = _decoded(problem, unrolling, session)
+            best = decode() if decode is not None else _decoded(problem, unrolling, session)
             high = _objective_value(problem, best)
         elif answer == "unsat":
             low = mid
