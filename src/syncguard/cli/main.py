@@ -180,14 +180,19 @@ def run(argv: Sequence[str] | None = None) -> int:
         output.stderr().print("interrupted", markup=False)
         return INTERRUPTED
     except Exception as exc:  # every other exception is a bug: say so, ask for a report
-        err = output.stderr()
-        err.print(
-            f"syncguard: internal error: {type(exc).__name__}: {exc}\n"
-            "This is a bug in syncguard; please report it with the command line, the input "
-            "files and the details below.",
-            markup=False,
-        )
-        details = "".join(traceback.format_exception_only(type(exc), exc)).strip()
-        err.print(f"details: {details}", markup=False)
+        _show_bug(exc)
         return INTERNAL
     return int(result) if isinstance(result, int) else OK
+
+
+def _show_bug(exc: Exception) -> None:
+    """Say that ``exc`` is a bug in syncguard and what to report (no traceback)."""
+    err = output.stderr()
+    err.print(
+        f"syncguard: internal error: {type(exc).__name__}: {exc}\n"
+        "This is a bug in syncguard; please report it with the command line, the input "
+        "files and the details below.",
+        markup=False,
+    )
+    details = "".join(traceback.format_exception_only(type(exc), exc)).strip()
+    err.print(f"details: {details}", markup=False)

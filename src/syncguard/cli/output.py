@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from rich.console import Console
+from collections.abc import Iterable
+
+from rich.console import Console, RenderableType
 from rich.text import Text
 
 from syncguard.model.exceptions import Problem
@@ -16,6 +18,16 @@ def stdout() -> Console:
 def stderr() -> Console:
     """A console on standard error."""
     return Console(stderr=True, soft_wrap=True, highlight=False)
+
+
+def print_blocks(console: Console, blocks: Iterable[RenderableType]) -> None:
+    """Print what a :mod:`syncguard.views` report returns: a string as one plain line (never
+    read as markup), anything else (a table) as rich renders it."""
+    for block in blocks:
+        if isinstance(block, str):
+            console.print(block, markup=False)
+        else:
+            console.print(block)
 
 
 def problem_line(problem: Problem) -> Text:

@@ -2,18 +2,20 @@
 
 from __future__ import annotations
 
-import csv
-import io
 import os
 import sys
+from collections.abc import Callable
 from typing import Annotated
 
 import typer
+from rich.console import Console
 
 from syncguard.cli import helptext, output
-from syncguard.cli.common import check_directory, load_or_exit, write_file
-from syncguard.cli.exit_codes import BAD_INPUT, OK
-from syncguard.verifier.sweep import COLUMNS, SweepRow, sweep
+from syncguard.cli.common import check_directory, fail, load_or_exit, write_file
+from syncguard.cli.exit_codes import OK
+from syncguard.scenario import Scenario
+from syncguard.verifier.sweep import SweepRow, sweep
+from syncguard.views.sweep_report import sweep_csv, sweep_lines
 
 
 def _levels(text: str) -> list[float]:
@@ -31,52 +33,58 @@ Example:
   syncguard sweep scenario.yaml --seeds 8 --png fig3.png
 """
 
+ScenarioArg = Annotated[
+    str,
+    typer.Argument(
+        metavar="SCENARIO",
+        help="Scenario file with a disturbance envelope.",
+        show_default=False,
+    ),
+]
+LevelsOpt = Annotated[
+    str,
+    typer.Option(
+        "--levels",
+        metavar="LEVELS",
+        help="Disturbance levels between 0 and 1, separated by commas.",
+    ),
+]
+SeedsOpt = Annotated[
+    int,
+    typer.Option(
+        "--seeds", min=1, metavar="N", help="Runs per level, with seeds from --first-seed on."
+    ),
+]
+FirstSeedOpt = Annotated[int, typer.Option("--first-seed", metavar="N", help="The first seed.")]
+CPUS = os.cpu_count() or 1
+"""The default of ``--jobs``."""
+JobsOpt = Annotated[
+    int,
+    typer.Option(
+        "--jobs",
+        min=1,
+        metavar="N",
+        help="Worker processes.",
+        show_default="the number of CPUs",
+    ),
+]
+CsvOpt = Annotated[str, typer.Option("--csv", metavar="FILE", help="CSV file to write.")]
+PngOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--png", metavar="FILE", help="Also draw the plot to FILE (PNG).", show_default=False
+    ),
+]
+
 
 def sweep_command(
-    scenario: Annotated[
-        str,
-        typer.Argument(
-            metavar="SCENARIO",
-            help="Scenario file with a disturbance envelope.",
-            show_default=False,
-        ),
-    ],
-    levels: Annotated[
-        str,
-        typer.Option(
-            "--levels",
-            metavar="LEVELS",
-            help="Disturbance levels between 0 and 1, separated by commas.",
-        ),
-    ] = "0,0.05,0.1,0.2,0.3",
-    seeds: Annotated[
-        int,
-        typer.Option(
-            "--seeds", min=1, metavar="N", help="Runs per level, with seeds from --first-seed on."
-        ),
-    ] = 10,
-    first_seed: Annotated[
-        int, typer.Option("--first-seed", metavar="N", help="The first seed.")
-    ] = 0,
-    jobs: Annotated[
-        int,
-        typer.Option(
-            "--jobs",
-            min=1,
-            metavar="N",
-            help="Worker processes.",
-            show_default="the number of CPUs",
-        ),
-    ] = os.cpu_count() or 1,
-    csv_path: Annotated[
-        str, typer.Option("--csv", metavar="FILE", help="CSV file to write.")
-    ] = "sweep.csv",
-    png_path: Annotated[
-        str | None,
-        typer.Option(
-            "--png", metavar="FILE", help="Also draw the plot to FILE (PNG).", show_default=False
-        ),
-    ] = None,
+    scenario: ScenarioArg,
+    levels: LevelsOpt = "0,0.05,0.1,0.2,0.3",
+    seeds: SeedsOpt = 10,
+    first_seed: FirstSeedOpt = 0,
+    jobs: JobsOpt = CPUS,
+    csv_path: CsvOpt = "sweep.csv",
+    png_path: PngOpt = None,
 ) -> None:
     """Run many seeded simulations over a grid of disturbance levels (the paper's Fig. 3).
 
@@ -86,61 +94,44 @@ def sweep_command(
     Exit status: 0, or 2 for bad input (no envelope, a bad level, a missing output directory).
     """
     sc = load_or_exit(scenario)
-    err = output.stderr()
     if sc.mission.envelope is None:
-        err.print(f"{scenario}: disturbances.envelope: a sweep needs an envelope", markup=False)
-        raise typer.Exit(BAD_INPUT)
+        raise fail(f"{scenario}: disturbances.envelope: a sweep needs an envelope")
     grid_levels = _levels(levels)
-    for target in [csv_path] + ([png_path] if png_path else []):
+    written = [csv_path] + ([png_path] if png_path else [])
+    for target in written:
         check_directory(target)  # before the runs, not after them
-    total = len(grid_levels) * seeds
+    err = output.stderr()
+    seed_range = range(first_seed, first_seed + seeds)
+    on_row = _progress(err, len(grid_levels) * seeds)
+    rows = sweep(scenario, grid_levels, seed_range, jobs=jobs, on_row=on_row)
+    if sys.stderr.isatty():
+        err.print("", markup=False)
+    write_file(csv_path, sweep_csv(rows), what="CSV")
+    if png_path:
+        _write_plot(sc, rows, png_path)
+    output.print_blocks(output.stdout(), sweep_lines(scenario, rows, grid_levels, written))
+    raise typer.Exit(OK)
+
+
+def _progress(err: Console, total: int) -> Callable[[SweepRow], None]:
+    """A callback that counts the runs on a terminal's standard error, in place."""
     done = 0
 
-    def progress(row: SweepRow) -> None:
+    def show(row: SweepRow) -> None:
         nonlocal done
         done += 1
         if sys.stderr.isatty():
-            err.print(
-                f"\r{done}/{total} runs (level {row.level:g}, seed {row.seed})",
-                end="",
-                markup=False,
-            )
+            text = f"\r{done}/{total} runs (level {row.level:g}, seed {row.seed})"
+            err.print(text, end="", markup=False)
 
-    rows = sweep(
-        scenario, grid_levels, range(first_seed, first_seed + seeds), jobs=jobs, on_row=progress
-    )
-    if sys.stderr.isatty():
-        err.print("", markup=False)
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(COLUMNS)
-    for row in rows:
-        writer.writerow(row.csv_cells())
-    write_file(csv_path, buf.getvalue(), what="CSV")
-    if png_path:
-        from syncguard.views.plots import sweep_plot  # matplotlib only for a picture
+    return show
 
-        picture = io.BytesIO()
-        title = f"{sc.mission.name}: disturbance vs task time"
-        sweep_plot(rows, sc.mission.horizon, title, picture)
-        write_file(png_path, picture.getvalue(), what="plot")
-    out = output.stdout()
-    out.print(
-        f"{scenario}: {len(rows)} runs → {csv_path}" + (f", {png_path}" if png_path else ""),
-        markup=False,
-    )
-    for level in grid_levels:
-        at = [r for r in rows if r.level == level]
-        times = [r.task_time for r in at if r.task_time is not None and not r.aborted]
-        mean = f"{sum(times) / len(times):.1f}" if times else "–"
-        aborted = sum(1 for r in at if r.aborted)
-        held = sum(1 for r in at if r.conditions_held)
-        out.print(
-            f"  level {level:g}: mean task time {mean}, {aborted}/{len(at)} aborted, "
-            f"Theorem 2's conditions held in {held}/{len(at)}",
-            markup=False,
-        )
-    raise typer.Exit(OK)
+
+def _write_plot(sc: Scenario, rows: list[SweepRow], png_path: str) -> None:
+    from syncguard.views.plots import sweep_png  # matplotlib only for a picture
+
+    title = f"{sc.mission.name}: disturbance vs task time"
+    write_file(png_path, sweep_png(rows, sc.mission.horizon, title), what="plot")
 
 
 def register(app: typer.Typer) -> None:

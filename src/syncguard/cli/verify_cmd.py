@@ -6,12 +6,11 @@ hard stop and Ctrl-C exits 130 at once. See ``docs/verify.md`` for the exit-code
 
 from __future__ import annotations
 
-import contextlib
 import json
 import sys
 import time
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from enum import StrEnum
 from pathlib import Path, PurePath
@@ -19,15 +18,6 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    SpinnerColumn,
-    TextColumn,
-    TimeElapsedColumn,
-)
-from rich.table import Table
 
 from syncguard.cli import helptext, output
 from syncguard.cli.common import write_json
@@ -35,7 +25,7 @@ from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, INTERRUPTED, OK, UNKNO
 from syncguard.model.exceptions import Problem, ScenarioError
 from syncguard.model.properties import is_property_name
 from syncguard.scenario import CheckSpec, Scenario, load_scenario
-from syncguard.verifier import PROPERTIES, PropertySpec, Status
+from syncguard.verifier import PROPERTIES, PropertySpec, Status, Verdict
 from syncguard.verifier.isolate import CheckFailure, IsolatedChecker, Task
 from syncguard.verifier.report import (
     CheckResult,
@@ -45,6 +35,8 @@ from syncguard.verifier.report import (
     sarif_report,
 )
 from syncguard.verifier.trace import Trace
+from syncguard.views.progress import progress_bar
+from syncguard.views.verify_text import text_report
 
 NEEDS_AGENT = ("sync", "satisfaction")
 NO_AGENT = ("plan", "theorem1", "theorem2")
@@ -143,25 +135,6 @@ def _jobs(
     return jobs, []
 
 
-@contextlib.contextmanager
-def _progress(total: int) -> Iterator[Progress | None]:
-    console = output.stderr()
-    if not console.is_terminal:
-        yield None
-        return
-    progress = Progress(
-        SpinnerColumn(),
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=console,
-        transient=True,
-    )
-    with progress:
-        yield progress
-
-
 EXAMPLES = """\b
 Examples:
   syncguard verify scenario.yaml
@@ -169,55 +142,60 @@ Examples:
   syncguard verify *.yaml --format junit > junit.xml
 """
 
+FilesArg = Annotated[
+    list[str],
+    typer.Argument(metavar="FILE", help="Scenario files (format syncguard/1).", show_default=False),
+]
+PropertyOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--property",
+        metavar="PROPERTY",
+        help="Check only this property, with its default parameters, instead of the files' "
+        f"check: entries. One of: {', '.join(PROPERTIES)}.",
+        show_default=False,
+    ),
+]
+AgentOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--agent",
+        metavar="AGENT",
+        help="The agent of --property: needed by sync and satisfaction; restricts "
+        "recoverability to this agent.",
+        show_default=False,
+    ),
+]
+FormatOpt = Annotated[
+    Format,
+    typer.Option(
+        "--format",
+        metavar="FORMAT",
+        help="Report on standard output: text, json, junit or sarif.",
+    ),
+]
+OutDirOpt = Annotated[
+    str,
+    typer.Option("--out-dir", metavar="DIR", help="Directory for the counterexample traces."),
+]
+TimeoutOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--timeout",
+        metavar="SECONDS",
+        help="Stop a check still running after this many seconds; its verdict is then unknown.",
+        show_default=False,
+    ),
+]
+
 
 def verify(
-    files: Annotated[
-        list[str],
-        typer.Argument(
-            metavar="FILE", help="Scenario files (format syncguard/1).", show_default=False
-        ),
-    ],
-    prop: Annotated[
-        str | None,
-        typer.Option(
-            "--property",
-            metavar="PROPERTY",
-            help="Check only this property, with its default parameters, instead of the files' "
-            f"check: entries. One of: {', '.join(PROPERTIES)}.",
-            show_default=False,
-        ),
-    ] = None,
-    agent: Annotated[
-        str | None,
-        typer.Option(
-            "--agent",
-            metavar="AGENT",
-            help="The agent of --property: needed by sync and satisfaction; restricts "
-            "recoverability to this agent.",
-            show_default=False,
-        ),
-    ] = None,
-    fmt: Annotated[
-        Format,
-        typer.Option(
-            "--format",
-            metavar="FORMAT",
-            help="Report on standard output: text, json, junit or sarif.",
-        ),
-    ] = Format.text,
-    out_dir: Annotated[
-        str,
-        typer.Option("--out-dir", metavar="DIR", help="Directory for the counterexample traces."),
-    ] = "syncguard-traces",
-    timeout: Annotated[
-        float | None,
-        typer.Option(
-            "--timeout",
-            metavar="SECONDS",
-            help="Stop a check still running after this many seconds; its verdict is then unknown.",
-            show_default=False,
-        ),
-    ] = None,
+    files: FilesArg,
+    prop: PropertyOpt = None,
+    agent: AgentOpt = None,
+    fmt: FormatOpt = Format.text,
+    out_dir: OutDirOpt = "syncguard-traces",
+    timeout: TimeoutOpt = None,
 ) -> None:
     """Check the properties of scenario files and report the verdicts.
 
@@ -230,93 +208,123 @@ def verify(
     """
     _options(prop, agent, timeout)
     err = output.stderr()
-    scenarios: list[Scenario | None] = []
-    problems: list[list[Problem]] = []
-    jobs: list[Job] = []
-    for i, path in enumerate(files):
-        try:
-            sc = load_scenario(path)
-        except ScenarioError as exc:
-            for problem in exc.problems:
-                err.print(output.problem_line(problem))
-            scenarios.append(None)
-            problems.append(list(exc.problems))
-            continue
-        found, bad = _jobs(i, path, sc, prop, agent)
-        for problem in bad:
-            err.print(output.problem_line(problem))
-        scenarios.append(sc)
-        problems.append(bad)
-        jobs.extend(found)
-    labels = file_labels(files)
-    results: list[list[CheckResult]] = [[] for _ in files]
-    traces = Path(out_dir)
-    with _progress(len(jobs)) as progress, IsolatedChecker() as checker:
-        bar = None if progress is None else progress.add_task("verify", total=len(jobs))
-        for job in jobs:
-            loaded = scenarios[job.file]
-            assert loaded is not None
-            what = f"{files[job.file]}: {job.spec.label()}"
-
-            def show(runs: int, states: int, what: str = what) -> None:
-                if progress is not None and bar is not None:
-                    progress.update(bar, description=f"{what} ({runs} runs, {states} states)")
-
-            if progress is not None and bar is not None:
-                progress.update(bar, description=what)
-            task = Task(
-                loaded.path, loaded.sha256, job.spec, timeout, job.expect, job.line, job.column
-            )
-            started = time.monotonic()
-            try:
-                outcome = checker.run(loaded, task, show)
-            except KeyboardInterrupt:
-                # the worker is already killed; say so, and report nothing as a verdict
-                err.print("interrupted", markup=False)
-                raise typer.Exit(INTERRUPTED) from None
-            if not isinstance(outcome, CheckFailure):  # the time a person waited for it
-                outcome = replace(outcome, seconds=time.monotonic() - started)
-            verdict = None if isinstance(outcome, CheckFailure) else outcome
-            failure = outcome if isinstance(outcome, CheckFailure) else None
-            trace_path = None
-            if verdict is not None and verdict.trace is not None:
-                name = f"{labels[job.file]}.{job.index}.{job.spec.name}.trace.json"
-                trace_path = str(traces / name)
-                _write_trace(traces, trace_path, verdict.trace)
-            if failure is not None:
-                err.print(
-                    f"syncguard: internal error while checking {what}: {failure.message}\n"
-                    "This is a bug in syncguard; please report it with the command line and "
-                    "the input files.",
-                    markup=False,
-                )
-            results[job.file].append(
-                CheckResult(
-                    file=files[job.file],
-                    index=job.index,
-                    spec=job.spec,
-                    expect=job.expect,
-                    line=job.line,
-                    column=job.column,
-                    verdict=verdict,
-                    failure=failure,
-                    trace_path=trace_path,
-                )
-            )
-            if progress is not None and bar is not None:
-                progress.advance(bar)
+    inputs = [_load(err, i, path, prop, agent) for i, path in enumerate(files)]
+    results = _check_all(files, inputs, timeout, Path(out_dir))
     file_results = [
-        FileResult(
-            path=path,
-            name=None if sc is None else sc.mission.name,
-            sha256=None if sc is None else sc.sha256,
-            problems=tuple(problems[i]),
-            checks=tuple(results[i]),
-        )
-        for i, (path, sc) in enumerate(zip(files, scenarios, strict=True))
+        f.file_result(path, checks) for path, f, checks in zip(files, inputs, results, strict=True)
     ]
     _report(fmt, file_results, out_dir)
     raise typer.Exit(exit_code(file_results))
+
+
+@dataclass(frozen=True)
+class _Input:
+    """A file given to ``verify``: its scenario (``None`` if invalid), problems and jobs."""
+
+    scenario: Scenario | None
+    problems: list[Problem]
+    jobs: list[Job]
+
+    def file_result(self, path: str, checks: list[CheckResult]) -> FileResult:
+        """The file's part of the report, with the results of its ``checks``."""
+        sc = self.scenario
+        return FileResult(
+            path=path,
+            name=None if sc is None else sc.mission.name,
+            sha256=None if sc is None else sc.sha256,
+            problems=tuple(self.problems),
+            checks=tuple(checks),
+        )
+
+
+def _load(err: Console, index: int, path: str, prop: str | None, agent: str | None) -> _Input:
+    """Load file ``index`` and list its jobs; print its problems on ``err``."""
+    scenario: Scenario | None
+    jobs: list[Job]
+    try:
+        scenario = load_scenario(path)
+    except ScenarioError as exc:
+        scenario, jobs, problems = None, [], list(exc.problems)
+    else:
+        jobs, problems = _jobs(index, path, scenario, prop, agent)
+    for problem in problems:
+        err.print(output.problem_line(problem))
+    return _Input(scenario, problems, jobs)
+
+
+def _check_all(
+    files: list[str], inputs: list[_Input], timeout: float | None, traces: Path
+) -> list[list[CheckResult]]:
+    """Run every job in the worker, in order, writing traces to ``traces``; the results by
+    file."""
+    jobs = [job for f in inputs for job in f.jobs]
+    labels = file_labels(files)
+    results: list[list[CheckResult]] = [[] for _ in files]
+    with progress_bar(output.stderr(), "verify", len(jobs)) as bar, IsolatedChecker() as checker:
+        for job in jobs:
+            scenario = inputs[job.file].scenario
+            assert scenario is not None
+            what = f"{files[job.file]}: {job.spec.label()}"
+
+            def show(runs: int, states: int, what: str = what) -> None:
+                bar.describe(f"{what} ({runs} runs, {states} states)")
+
+            bar.describe(what)
+            outcome = _check(checker, scenario, job, timeout, show)
+            trace_name = f"{labels[job.file]}.{job.index}.{job.spec.name}.trace.json"
+            results[job.file].append(_result(files[job.file], job, outcome, traces, trace_name))
+            bar.advance()
+    return results
+
+
+def _check(
+    checker: IsolatedChecker,
+    scenario: Scenario,
+    job: Job,
+    timeout: float | None,
+    show: Callable[[int, int], None],
+) -> Verdict | CheckFailure:
+    """Run one job; Ctrl-C exits 130 at once."""
+    task = Task(scenario.path, scenario.sha256, job.spec, timeout, job.expect, job.line, job.column)
+    started = time.monotonic()
+    try:
+        outcome = checker.run(scenario, task, show)
+    except KeyboardInterrupt:
+        # the worker is already killed; say so, and report nothing as a verdict
+        output.stderr().print("interrupted", markup=False)
+        raise typer.Exit(INTERRUPTED) from None
+    if isinstance(outcome, CheckFailure):
+        return outcome
+    return replace(outcome, seconds=time.monotonic() - started)  # the time a person waited
+
+
+def _result(
+    path: str, job: Job, outcome: Verdict | CheckFailure, traces: Path, trace_name: str
+) -> CheckResult:
+    """The result of a job: a verdict's trace written to ``traces / trace_name``, a failure
+    said on standard error."""
+    result = CheckResult(
+        file=path,
+        index=job.index,
+        spec=job.spec,
+        expect=job.expect,
+        line=job.line,
+        column=job.column,
+    )
+    if isinstance(outcome, CheckFailure):
+        output.stderr().print(
+            f"syncguard: internal error while checking {path}: {job.spec.label()}: "
+            f"{outcome.message}\n"
+            "This is a bug in syncguard; please report it with the command line and "
+            "the input files.",
+            markup=False,
+        )
+        return replace(result, failure=outcome)
+    if outcome.trace is None:
+        return replace(result, verdict=outcome)
+    trace_path = str(traces / trace_name)
+    _write_trace(traces, trace_path, outcome.trace)
+    return replace(result, verdict=outcome, trace_path=trace_path)
 
 
 def _write_trace(directory: Path, path: str, trace: Trace) -> None:
@@ -343,79 +351,17 @@ def exit_code(files: list[FileResult]) -> int:
     return OK
 
 
-MARKS = {True: "✓", False: "✗", None: "-"}
-
-
-def summary_table(files: list[FileResult]) -> Table:
-    """One row per file × check: file, property, verdict, expect, match mark, time."""
-    table = Table(box=None, pad_edge=False, show_edge=False)
-    for name, justify in (
-        ("file", "left"),
-        ("property", "left"),
-        ("verdict", "left"),
-        ("expect", "left"),
-        ("match", "center"),
-        ("time", "right"),
-    ):
-        table.add_column(name, justify=justify)  # type: ignore[arg-type]
-    for f in files:
-        if f.problems:
-            table.add_row(f.path, "(scenario)", "invalid", "", MARKS[False], "")
-        for c in f.checks:
-            table.add_row(
-                f.path,
-                c.label,
-                c.status,
-                c.expect or "",
-                MARKS[c.matches] if c.verdict is not None else MARKS[False],
-                f"{c.seconds:.2f} s",
-            )
-    return table
-
-
-def totals_line(files: list[FileResult], out_dir: str) -> str:
-    checks = [c for f in files for c in f.checks]
-    counts = Counter(c.status for c in checks)
-    order = ("holds", "violated", "vacuous", "unknown", "error")
-    parts = [f"{counts[s]} {s}" for s in order if counts[s] or s in ("holds", "violated")]
-    expected = [c for c in checks if c.expect is not None]
-    text = f"{len(checks)} check(s) in {len(files)} file(s): " + ", ".join(parts)
-    if expected:
-        good = sum(1 for c in expected if c.matches)
-        text += f"; {good} of {len(expected)} as expected"
-    bad = sum(1 for f in files if f.problems)
-    if bad:
-        text += f"; {bad} file(s) with problems"
-    written = sum(1 for c in checks if c.trace_path)
-    if written:
-        text += f"; {written} trace(s) in {out_dir}"
-    return text + f"; {sum(c.seconds for c in checks):.2f} s"
-
-
 def _report(fmt: Format, files: list[FileResult], out_dir: str) -> None:
-    if fmt is Format.json:
-        sys.stdout.write(json.dumps(json_report(files), indent=1, ensure_ascii=False) + "\n")
-        return
     if fmt is Format.junit:
         sys.stdout.write(junit_report(files))
-        return
-    if fmt is Format.sarif:
-        sys.stdout.write(json.dumps(sarif_report(files), indent=1, ensure_ascii=False) + "\n")
-        return
-    out = output.stdout()
-    if not out.is_terminal:  # a log or a pipe: never truncate a file name or a label
-        out = Console(soft_wrap=True, highlight=False, width=100_000)
-    out.print(summary_table(files))
-    notes = [(f, c) for f in files for c in f.checks if c.status != "holds" or c.failed]
-    if notes:
-        out.print("", markup=False)
-    for f, c in notes:
-        where = f"{f.path}:{c.line}:{c.column}" if c.line else f.path
-        expect = f" (expected {c.expect})" if c.expect is not None and c.matches is False else ""
-        out.print(f"{where}: {c.label}: {c.status}{expect}: {c.reason}", markup=False)
-        if c.trace_path is not None:
-            out.print(f"  trace: {c.trace_path}", markup=False)
-    out.print(totals_line(files, out_dir), markup=False)
+    elif fmt is not Format.text:
+        data = json_report(files) if fmt is Format.json else sarif_report(files)
+        sys.stdout.write(json.dumps(data, indent=1, ensure_ascii=False) + "\n")
+    else:
+        out = output.stdout()
+        if not out.is_terminal:  # a log or a pipe: never truncate a file name or a label
+            out = Console(soft_wrap=True, highlight=False, width=100_000)
+        output.print_blocks(out, text_report(files, out_dir))
 
 
 def register(app: typer.Typer) -> None:

@@ -1,9 +1,10 @@
-"""Rendering: the pictures, pages and files syncguard makes of scenarios, traces and runs.
+"""Rendering: the pictures, pages, files and text reports syncguard makes of scenarios, traces
+and runs.
 
-Every function here returns data or writes a file and raises an exception of ours on failure;
-none prints, asks for input or exits: :mod:`syncguard.cli` maps the results and exceptions to
-output and exit codes. The modules (importing this package imports none of them, nor graphviz
-or matplotlib):
+Every function here returns data (text reports as rich tables and plain lines) or writes a file
+and raises an exception of ours on failure; none prints on its own, asks for input or exits:
+:mod:`syncguard.cli` maps the results and exceptions to output and exit codes. The modules
+(importing this package imports none of them, nor graphviz or matplotlib):
 
 - :mod:`syncguard.views.files`: the one atomic writer (:func:`~syncguard.views.files.write_atomic`,
   mode ``0666 & ~umask``); a file that cannot be written is an
@@ -18,4 +19,9 @@ or matplotlib):
   (``syncguard trace render TRACE -o view.html``).
 - :mod:`syncguard.views.plots`: matplotlib figures, the paper's Fig. 3 (``syncguard sweep
   --png``) and Fig. 4 (``case_studies/uav_ugv_road/figures.py``).
+- :mod:`syncguard.views.verify_text`, :mod:`syncguard.views.plan_report`,
+  :mod:`syncguard.views.run_report`, :mod:`syncguard.views.sweep_report`,
+  :mod:`syncguard.views.trace_table`: the text (and JSON) reports of ``verify``, ``plan``,
+  ``simulate``, ``sweep`` and ``trace show``.
+- :mod:`syncguard.views.progress`: the transient progress bar of ``verify`` on a terminal.
 """

@@ -79,6 +79,32 @@ def plan_versions(trace: dict[str, Any]) -> PlanVersions:
     RenderError
         The data has no ``steps``, or they are not step records of the trace schema.
     """
+    steps = _step_records(trace)
+    agents = tuple(trace.get("agents") or steps[0]["realized"].keys())
+    violation = trace.get("violation") or {}
+    v_step = violation.get("step")
+    v_agent = violation.get("agent")
+    walk = _Walk(agents, v_step, v_agent)
+    for rec in steps:
+        walk.add(_Step.of(rec))
+    outcome = trace.get("outcome") or {}
+    aborts = tuple((int(a["step"]), str(a["agent"])) for a in outcome.get("aborts") or ())
+    return PlanVersions(
+        agents=agents,
+        steps=tuple(int(r["step"]) for r in steps),
+        planner=tuple(walk.planner),
+        lanes={a: tuple(c) for a, c in walk.lanes.items()},
+        deliveries=tuple(walk.deliveries),
+        violation_step=None if v_step is None else int(v_step),
+        violation_agent=v_agent,
+        violation_text=str(violation.get("what") or ""),
+        title=_title(trace),
+        aborts=aborts,
+    )
+
+
+def _step_records(trace: dict[str, Any]) -> list[dict[str, Any]]:
+    """The trace's ``steps``, checked against the trace schema."""
     steps = trace.get("steps")
     if not isinstance(steps, list) or not steps:
         raise RenderError("not a trace or run record: no steps")
@@ -87,74 +113,11 @@ def plan_versions(trace: dict[str, Any]) -> PlanVersions:
     except TraceError as exc:
         first = exc.messages[0].removeprefix("steps: ")
         raise RenderError(f"not a trace or run record: bad step record ({first})") from None
-    agents = tuple(trace.get("agents") or steps[0]["realized"].keys())
-    violation = trace.get("violation") or {}
-    v_step = violation.get("step")
-    v_agent = violation.get("agent")
-    planner: list[Cell] = []
-    lanes: dict[str, list[Cell]] = {a: [] for a in agents}
-    deliveries: list[tuple[int, str]] = []
-    p_version = -1
-    p_key: str | None = None
-    last_eigen: dict[str, str | None] = {a: None for a in agents}
-    versions = dict.fromkeys(agents, -1)
-    sources: dict[str, int | None] = dict.fromkeys(agents)
-    for rec in steps:
-        k = int(rec["step"])
-        info = rec.get("planner") or {}
-        plan = rec.get("plan")
-        key = _plan_key(plan)
-        called = bool(info.get("called"))
-        found = bool(info.get("plan_found"))
-        new = plan is not None and (key != p_key or (called and found))
-        if new:
-            p_version += 1
-        note = "no plan" if called and not found else ""
-        start = plan.get("start") if isinstance(plan, dict) else None
-        planner.append(
-            Cell(
-                max(p_version, 0),
-                new,
-                origin="planned" if new else "",
-                plan_start=start,
-                violation=v_step == k and v_agent is None,
-                note=note,
-            )
-        )
-        p_key = key
-        delivered = set(info.get("delivered") or ())
-        recoveries = {r["agent"]: r for r in rec.get("recoveries") or ()}
-        disturbed = {d["agent"] for d in rec.get("disturbances") or ()}
-        for a in agents:
-            eigen = (rec.get("eigen") or {}).get(a)
-            e_key = _plan_key(eigen)
-            origin = ""
-            if a in delivered and plan is not None:
-                origin = "delivered"
-                deliveries.append((k, a))
-            elif a in recoveries:
-                origin = "recovery"
-            elif e_key != last_eigen[a]:
-                origin = "changed" if eigen is not None else "none"
-            if origin:
-                versions[a] += 1
-                sources[a] = p_version if origin == "delivered" else None
-            last_eigen[a] = e_key
-            realized = (rec.get("realized") or {}).get(a) or {}
-            r = recoveries.get(a)
-            lanes[a].append(
-                Cell(
-                    max(versions[a], 0),
-                    bool(origin),
-                    node=realized.get("node"),
-                    origin=origin,
-                    n_star=None if r is None else r.get("n_star"),
-                    plan_start=start if origin == "delivered" else None,
-                    source=sources[a],
-                    disturbed=a in disturbed,
-                    violation=v_step == k and v_agent == a,
-                )
-            )
+    return steps
+
+
+def _title(trace: dict[str, Any]) -> str:
+    """The mission's name, and the property a counterexample trace is of."""
     scenario = trace.get("scenario") or {}
     name = scenario.get("name") or trace.get("mission") or ""
     prop = trace.get("property") or {}
@@ -162,20 +125,135 @@ def plan_versions(trace: dict[str, Any]) -> PlanVersions:
     if prop:
         subject = f" {prop['agent']}" if prop.get("agent") else ""
         title += f" · property {prop.get('name')}{subject}"
-    outcome = trace.get("outcome") or {}
-    aborts = tuple((int(a["step"]), str(a["agent"])) for a in outcome.get("aborts") or ())
-    return PlanVersions(
-        agents=agents,
-        steps=tuple(int(r["step"]) for r in steps),
-        planner=tuple(planner),
-        lanes={a: tuple(c) for a, c in lanes.items()},
-        deliveries=tuple(deliveries),
-        violation_step=None if v_step is None else int(v_step),
-        violation_agent=v_agent,
-        violation_text=str(violation.get("what") or ""),
-        title=title,
-        aborts=aborts,
-    )
+    return title
+
+
+@dataclass(frozen=True)
+class _Step:
+    """What :class:`_Walk` reads of one step record."""
+
+    k: int
+    plan: Any
+    start: int | None
+    called: bool
+    found: bool
+    delivered: set[str]
+    recoveries: dict[str, dict[str, Any]]
+    disturbed: set[str]
+    eigen: dict[str, Any]
+    realized: dict[str, Any]
+
+    @classmethod
+    def of(cls, rec: dict[str, Any]) -> _Step:
+        info = rec.get("planner") or {}
+        plan = rec.get("plan")
+        return cls(
+            k=int(rec["step"]),
+            plan=plan,
+            start=plan.get("start") if isinstance(plan, dict) else None,
+            called=bool(info.get("called")),
+            found=bool(info.get("plan_found")),
+            delivered=set(info.get("delivered") or ()),
+            recoveries={r["agent"]: r for r in rec.get("recoveries") or ()},
+            disturbed={d["agent"] for d in rec.get("disturbances") or ()},
+            eigen=rec.get("eigen") or {},
+            realized=rec.get("realized") or {},
+        )
+
+
+class _Walk:
+    """Goes through the steps in order, numbering the planner's plan versions and each agent's
+    eigen plan versions, and noting the deliveries."""
+
+    def __init__(self, agents: tuple[str, ...], v_step: Any, v_agent: Any) -> None:
+        self.agents = agents
+        self.v_step = v_step
+        self.v_agent = v_agent
+        self.planner: list[Cell] = []
+        self.lanes: dict[str, list[Cell]] = {a: [] for a in agents}
+        self.deliveries: list[tuple[int, str]] = []
+        self._p_version = -1
+        self._p_key: str | None = None
+        self._last_eigen: dict[str, str | None] = {a: None for a in agents}
+        self._versions = dict.fromkeys(agents, -1)
+        self._sources: dict[str, int | None] = dict.fromkeys(agents)
+
+    def add(self, step: _Step) -> None:
+        """The cells of ``step``: the planner's, then each agent's."""
+        self.planner.append(self._planner_cell(step))
+        for a in self.agents:
+            self.lanes[a].append(self._agent_cell(step, a))
+
+    def _planner_cell(self, step: _Step) -> Cell:
+        # a new version: another plan, or the same plan found again by a call
+        key = _plan_key(step.plan)
+        new = step.plan is not None and (key != self._p_key or (step.called and step.found))
+        if new:
+            self._p_version += 1
+        self._p_key = key
+        return Cell(
+            max(self._p_version, 0),
+            new,
+            origin="planned" if new else "",
+            plan_start=step.start,
+            violation=self.v_step == step.k and self.v_agent is None,
+            note="no plan" if step.called and not step.found else "",
+        )
+
+    def _origin(self, step: _Step, a: str, eigen: Any) -> str:
+        """Why ``a`` holds a new eigen plan version at ``step`` (``""``: it does not)."""
+        if a in step.delivered and step.plan is not None:
+            return "delivered"
+        if a in step.recoveries:
+            return "recovery"
+        if _plan_key(eigen) != self._last_eigen[a]:
+            return "changed" if eigen is not None else "none"
+        return ""
+
+    def _agent_cell(self, step: _Step, a: str) -> Cell:
+        eigen = step.eigen.get(a)
+        origin = self._origin(step, a, eigen)
+        if origin == "delivered":
+            self.deliveries.append((step.k, a))
+        if origin:
+            self._versions[a] += 1
+            self._sources[a] = self._p_version if origin == "delivered" else None
+        self._last_eigen[a] = _plan_key(eigen)
+        realized = step.realized.get(a) or {}
+        r = step.recoveries.get(a)
+        return Cell(
+            max(self._versions[a], 0),
+            bool(origin),
+            node=realized.get("node"),
+            origin=origin,
+            n_star=None if r is None else r.get("n_star"),
+            plan_start=step.start if origin == "delivered" else None,
+            source=self._sources[a],
+            disturbed=a in step.disturbed,
+            violation=self.v_step == step.k and self.v_agent == a,
+        )
+
+
+# -- the DOT source ------------------------------------------------------------------------
+
+GRAPH_HEADER = (
+    "digraph plan_versions {",
+    '  graph [rankdir=LR, newrank=true, nodesep=0.12, ranksep=0.22, fontname="Helvetica",'
+    " fontsize=12, labelloc=t, labeljust=l, splines=true, bgcolor=white];",
+    '  node [shape=box, style="rounded,filled", fontname="Helvetica", fontsize=9,'
+    ' height=0.32, width=0.55, margin="0.04,0.02", color="#888888", penwidth=1];',
+    '  edge [arrowsize=0.6, color="#bbbbbb"];',
+)
+
+KEY = (
+    '<BR ALIGN="LEFT"/><FONT POINT-SIZE="9">planner row: the plan τ<SUP>k</SUP> it holds'
+    " (planned at step k); agent rows: the eigen plan version v0, v1, ... and the node"
+    ' stood at, coloured like the plan it came from</FONT><BR ALIGN="LEFT"/>'
+    '<FONT POINT-SIZE="9">bold: a new version; blue arrow: a sync delivery; orange, white:'
+    " a recovery (n*); dashed: disturbed; red: the violation</FONT>"
+    '<BR ALIGN="LEFT"/>'
+)
+"""How to read the picture, under its title."""
 
 
 def _tau(start: int | None) -> str:
@@ -185,14 +263,22 @@ def _tau(start: int | None) -> str:
 def plan_versions_dot(trace: dict[str, Any]) -> str:
     """The DOT source of :func:`render_plan_versions`."""
     pv = plan_versions(trace)
-    lines = [
-        "digraph plan_versions {",
-        '  graph [rankdir=LR, newrank=true, nodesep=0.12, ranksep=0.22, fontname="Helvetica",'
-        " fontsize=12, labelloc=t, labeljust=l, splines=true, bgcolor=white];",
-        '  node [shape=box, style="rounded,filled", fontname="Helvetica", fontsize=9,'
-        ' height=0.32, width=0.55, margin="0.04,0.02", color="#888888", penwidth=1];',
-        '  edge [arrowsize=0.6, color="#bbbbbb"];',
-    ]
+    rows = ["planner", *pv.agents]
+    ids = {"planner": "P", **{a: f"A{i}" for i, a in enumerate(pv.agents)}}
+    lines = [*GRAPH_HEADER, f"  label=<{_title_label(pv)}>;", *_name_column(rows, ids)]
+    for j, k in enumerate(pv.steps):
+        lines.append(_step_node(pv, j, k))
+        lines.append(_planner_node(pv.planner[j], j, k))
+        lines.extend(_agent_node(pv, a, ids[a], j, k) for a in pv.agents)
+    lines.extend(_layout_edges(len(pv.steps), rows, ids))
+    lines.extend(_lane_edges(pv, rows, ids))
+    lines.extend(_delivery_edges(pv, ids))
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def _title_label(pv: PlanVersions) -> str:
+    """The picture's title: what it shows, the violation and aborts in red, the key."""
     title = f"<B>plan versions</B> · {html_text(pv.title)}" if pv.title else "<B>plan versions</B>"
     if pv.violation_step is not None:
         what = pv.violation_text or f"{pv.violation_agent or 'the property'} fails"
@@ -203,119 +289,121 @@ def plan_versions_dot(trace: dict[str, Any]) -> str:
     if pv.aborts:
         listed = ", ".join(f"{a} at step {k}" for k, a in pv.aborts)
         title += f'<BR ALIGN="LEFT"/><FONT COLOR="{VIOLATION}">aborted: {html_text(listed)}</FONT>'
-    title += (
-        '<BR ALIGN="LEFT"/><FONT POINT-SIZE="9">planner row: the plan τ<SUP>k</SUP> it holds'
-        " (planned at step k); agent rows: the eigen plan version v0, v1, ... and the node"
-        ' stood at, coloured like the plan it came from</FONT><BR ALIGN="LEFT"/>'
-        '<FONT POINT-SIZE="9">bold: a new version; blue arrow: a sync delivery; orange, white:'
-        " a recovery (n*); dashed: disturbed; red: the violation</FONT>"
-        '<BR ALIGN="LEFT"/>'
+    return title + KEY
+
+
+def _name_column(rows: list[str], ids: dict[str, str]) -> list[str]:
+    """The lane names: the first column."""
+    return [
+        '  node [shape=plaintext, style="", fontsize=10];',
+        f"  step_h {attr_list(label='step')};",
+        *(f"  {ids[row]}_h {attr_list(label=row)};" for row in rows),
+        '  node [shape=box, style="rounded,filled", fontsize=9];',
+    ]
+
+
+def _step_node(pv: PlanVersions, j: int, k: int) -> str:
+    """The step number atop column ``j``; ``✗`` and red at the violation."""
+    bad = k == pv.violation_step
+    attrs = attr_list(
+        label=f"{k} ✗" if bad else str(k),
+        shape="plaintext",
+        style="",
+        fontcolor=VIOLATION if bad else "#444444",
+        fontsize=10,
     )
-    lines.append(f"  label=<{title}>;")
-    rows = ["planner", *pv.agents]
-    ids = {"planner": "P", **{a: f"A{i}" for i, a in enumerate(pv.agents)}}
-    # the lane names: the first column
-    lines.append('  node [shape=plaintext, style="", fontsize=10];')
-    lines.append(f"  step_h {attr_list(label='step')};")
-    for row in rows:
-        lines.append(f"  {ids[row]}_h {attr_list(label=row)};")
-    lines.append('  node [shape=box, style="rounded,filled", fontsize=9];')
-    for j, k in enumerate(pv.steps):
-        bad = k == pv.violation_step
-        lines.append(
-            f"  step_{j} "
-            + attr_list(
-                label=f"{k} ✗" if bad else str(k),
-                shape="plaintext",
-                style="",
-                fontcolor=VIOLATION if bad else "#444444",
-                fontsize=10,
-            )
-            + ";"
-        )
-        cell = pv.planner[j]
-        if cell.note:
-            label = f"<{html_text(cell.note)}>"
-        elif cell.new:
-            label = f"<<B>{_tau(cell.plan_start)}</B>>"
-        else:
-            label = f'<<FONT COLOR="#777777">{_tau(cell.plan_start)}</FONT>>'
-        lines.append(
-            f"  P_{j} "
-            + attr_list(
-                label=label,
-                fillcolor=PASTELS[cell.version % len(PASTELS)] if not cell.note else "#eeeeee",
-                penwidth=2 if cell.new else 1,
-                color=VIOLATION if cell.violation else ("#333333" if cell.new else "#999999"),
-                tooltip=f"planner, step {k}",
-            )
-            + ";"
-        )
-        for a in pv.agents:
-            c = pv.lanes[a][j]
-            node = html_text(c.node if c.node is not None else "?")
-            if c.new:
-                head = f"<B>v{c.version}</B>"
-                if c.n_star is not None:
-                    head += f' <FONT COLOR="{RECOVERY}">n*={html_text(c.n_star)}</FONT>'
-                label = f"<{head}<BR/>{node}>"
-            else:
-                label = f'<<FONT COLOR="#555555">{node}</FONT>>'
-            style = "rounded,filled,dashed" if c.disturbed and not c.violation else None
-            colour = "#333333" if c.new else "#999999"
-            if c.origin == "recovery":
-                colour = RECOVERY
-            if c.violation:
-                colour = VIOLATION
-            if (k, a) in pv.aborts:
-                colour = VIOLATION
-            fill = "#ffffff" if c.source is None else PASTELS[c.source % len(PASTELS)]
-            lines.append(
-                f"  {ids[a]}_{j} "
-                + attr_list(
-                    label=label,
-                    style=style,
-                    fillcolor="#ffd6d6" if c.violation else fill,
-                    color=colour,
-                    penwidth=3 if c.violation else (2 if c.new else 1),
-                    tooltip=f"{a}, step {k}: eigen plan v{c.version}",
-                )
-                + ";"
-            )
-    # columns: one rank per step, the rows kept in order by invisible edges
-    columns = [("h", "step_h")] + [(str(j), f"step_{j}") for j in range(len(pv.steps))]
+    return f"  step_{j} {attrs};"
+
+
+def _planner_node(cell: Cell, j: int, k: int) -> str:
+    """The planner's plan at step ``k``: τ^start, bold when new; ``no plan`` in grey."""
+    if cell.note:
+        label = f"<{html_text(cell.note)}>"
+    elif cell.new:
+        label = f"<<B>{_tau(cell.plan_start)}</B>>"
+    else:
+        label = f'<<FONT COLOR="#777777">{_tau(cell.plan_start)}</FONT>>'
+    attrs = attr_list(
+        label=label,
+        fillcolor=PASTELS[cell.version % len(PASTELS)] if not cell.note else "#eeeeee",
+        penwidth=2 if cell.new else 1,
+        color=VIOLATION if cell.violation else ("#333333" if cell.new else "#999999"),
+        tooltip=f"planner, step {k}",
+    )
+    return f"  P_{j} {attrs};"
+
+
+def _agent_node(pv: PlanVersions, a: str, node_id: str, j: int, k: int) -> str:
+    """Agent ``a`` at step ``k``: its eigen plan version (bold when new, with n* after a
+    recovery) and node, filled like the planner's plan it came from."""
+    c = pv.lanes[a][j]
+    node = html_text(c.node if c.node is not None else "?")
+    if c.new:
+        head = f"<B>v{c.version}</B>"
+        if c.n_star is not None:
+            head += f' <FONT COLOR="{RECOVERY}">n*={html_text(c.n_star)}</FONT>'
+        label = f"<{head}<BR/>{node}>"
+    else:
+        label = f'<<FONT COLOR="#555555">{node}</FONT>>'
+    colour = "#333333" if c.new else "#999999"
+    if c.origin == "recovery":
+        colour = RECOVERY
+    if c.violation or (k, a) in pv.aborts:
+        colour = VIOLATION
+    fill = "#ffffff" if c.source is None else PASTELS[c.source % len(PASTELS)]
+    attrs = attr_list(
+        label=label,
+        style="rounded,filled,dashed" if c.disturbed and not c.violation else None,
+        fillcolor="#ffd6d6" if c.violation else fill,
+        color=colour,
+        penwidth=3 if c.violation else (2 if c.new else 1),
+        tooltip=f"{a}, step {k}: eigen plan v{c.version}",
+    )
+    return f"  {node_id}_{j} {attrs};"
+
+
+def _layout_edges(n_steps: int, rows: list[str], ids: dict[str, str]) -> list[str]:
+    """Invisible edges that keep the grid: one rank per column, the rows in order, and
+    each lane left to right."""
+    lines = []
+    columns = [("h", "step_h")] + [(str(j), f"step_{j}") for j in range(n_steps)]
     for suffix, top in columns:
         members = [top] + [f"{ids[r]}_{suffix}" for r in rows]
         lines.append("  { rank=same; " + "; ".join(members) + "; }")
         lines.append("  " + " -> ".join(members) + " [style=invis];")
-    # rows: each lane left to right
     for row in ["step", *(ids[r] for r in rows)]:
-        chain = [f"{row}_h"] + [f"{row}_{j}" for j in range(len(pv.steps))]
+        chain = [f"{row}_h"] + [f"{row}_{j}" for j in range(n_steps)]
         lines.append("  " + " -> ".join(chain) + " [weight=50, style=invis];")
+    return lines
+
+
+def _lane_edges(pv: PlanVersions, rows: list[str], ids: dict[str, str]) -> list[str]:
+    """The visible line along each lane: thick while a version lasts, thin where a new one
+    starts."""
+    lines = []
     for row in rows:
         cells = pv.planner if row == "planner" else pv.lanes[row]
         for j in range(1, len(cells)):
             same = not cells[j].new
-            lines.append(
-                f"  {ids[row]}_{j - 1} -> {ids[row]}_{j} "
-                + attr_list(
-                    arrowhead="none",
-                    penwidth=2.5 if same else 0.8,
-                    color="#aaaaaa" if same else "#dddddd",
-                    constraint="false",
-                )
-                + ";"
+            attrs = attr_list(
+                arrowhead="none",
+                penwidth=2.5 if same else 0.8,
+                color="#aaaaaa" if same else "#dddddd",
+                constraint="false",
             )
+            lines.append(f"  {ids[row]}_{j - 1} -> {ids[row]}_{j} {attrs};")
+    return lines
+
+
+def _delivery_edges(pv: PlanVersions, ids: dict[str, str]) -> list[str]:
+    """A blue arrow from the planner's plan to each agent it was delivered to."""
     index = {k: j for j, k in enumerate(pv.steps)}
+    lines = []
     for k, a in pv.deliveries:
         j = index[k]
-        lines.append(
-            f"  P_{j} -> {ids[a]}_{j} "
-            + attr_list(color=DELIVERY, penwidth=1.2, constraint="false", tooltip=f"sync of {a}")
-            + ";"
-        )
-    lines.append("}")
-    return "\n".join(lines) + "\n"
+        attrs = attr_list(color=DELIVERY, penwidth=1.2, constraint="false", tooltip=f"sync of {a}")
+        lines.append(f"  P_{j} -> {ids[a]}_{j} {attrs};")
+    return lines
 
 
 def render_plan_versions(trace: dict[str, Any], out_path: str) -> list[str]:

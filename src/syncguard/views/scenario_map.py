@@ -7,7 +7,8 @@ engine; the file is written by :func:`syncguard.views.dot.write_graph`.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 from syncguard.model import Mission
@@ -68,49 +69,66 @@ def _kinds(kinds: frozenset[str] | None) -> str:
     return "any" if kinds is None else ", ".join(sorted(kinds))
 
 
-def scenario_dot(mission: Mission) -> tuple[str, str]:
-    """The DOT source of :func:`render_scenario` and the engine to lay it out with."""
-    graph = mission.graph
-    order = {v: i for i, v in enumerate(graph.nodes)}
-    large = len(graph.nodes) > LARGE_MAP
-    placed = bool(graph.nodes) and all(v in graph.coords for v in graph.nodes)
-    region_names = list(graph.regions)
-    colours = {r: REGION_COLOURS[i % len(REGION_COLOURS)] for i, r in enumerate(region_names)}
-    sync_at = _sync_locations(mission)
-    starts: dict[str, list[str]] = {}
-    for agent in mission.agents:
-        starts.setdefault(agent.start, []).append(agent.name)
-    site_of: dict[str, list[str]] = {}
-    site_label: dict[str, list[str]] = {}
-    site_colour: dict[str, str] = {}
-    for i, site in enumerate(mission.all_sites):
-        site_colour[site.id] = SITE_COLOURS[i % len(SITE_COLOURS)]
-        for node in site.nodes:
-            site_of.setdefault(node, []).append(site.id)
-        added = mission.site_added_at(site.id)
-        text = f"{site.id} [{_kinds(site.kinds)}]" + (f" from step {added}" if added else "")
-        site_label.setdefault(_middle(site.nodes, order), []).append(text)
+@dataclass(frozen=True)
+class _Marks:
+    """What the map marks on its nodes, by node."""
 
-    engine = "neato" if placed else "dot"
-    layout = "splines=false" if placed else "rankdir=LR"
-    lines = [
-        "graph scenario {",
-        '  graph [fontname="Helvetica", fontsize=12, labelloc=t, labeljust=l,'
-        f" outputorder=edgesfirst, bgcolor=white, pad=0.3, {layout}];",
-        f'  node [fontname="Helvetica", fontsize={7 if large else 9}, shape=circle, style=filled,'
-        f' fixedsize=true, width={0.16 if large else 0.42}, fillcolor="#f4f4f4",'
-        ' color="#666666", penwidth=0.8];',
-        f'  edge [color="#b0b0b0", penwidth={0.6 if large else 1.0}];',
-    ]
-    n_edges = len(graph.edges)
-    lines.append(
-        f"  label=<<B>{html_text(mission.name)}</B> · {len(graph.nodes)} nodes, {n_edges} edges, "
-        f"{len(mission.agents)} agents, horizon {mission.horizon}>;"
-    )
-    scale = 1.0
-    xs: list[float] = []
-    ys: list[float] = []
-    if placed:
+    regions: dict[str, frozenset[str]]
+    """Region → its nodes, in the scenario's order."""
+    colours: dict[str, str]
+    """Region → its fill colour."""
+    sync_at: dict[str, list[str]]
+    starts: dict[str, list[str]]
+    """Node → the agents starting there."""
+    site_of: dict[str, list[str]]
+    """Node → the task sites it belongs to."""
+    site_label: dict[str, list[str]]
+    """Node → the labels of the sites written next to it (one node per site)."""
+    site_colour: dict[str, str]
+
+    @classmethod
+    def of(cls, mission: Mission) -> _Marks:
+        graph = mission.graph
+        order = {v: i for i, v in enumerate(graph.nodes)}
+        starts: dict[str, list[str]] = {}
+        for agent in mission.agents:
+            starts.setdefault(agent.start, []).append(agent.name)
+        site_of: dict[str, list[str]] = {}
+        site_label: dict[str, list[str]] = {}
+        site_colour: dict[str, str] = {}
+        for i, site in enumerate(mission.all_sites):
+            site_colour[site.id] = SITE_COLOURS[i % len(SITE_COLOURS)]
+            for node in site.nodes:
+                site_of.setdefault(node, []).append(site.id)
+            added = mission.site_added_at(site.id)
+            text = f"{site.id} [{_kinds(site.kinds)}]" + (f" from step {added}" if added else "")
+            site_label.setdefault(_middle(site.nodes, order), []).append(text)
+        return cls(
+            regions=dict(graph.regions),
+            colours={
+                r: REGION_COLOURS[i % len(REGION_COLOURS)] for i, r in enumerate(graph.regions)
+            },
+            sync_at=_sync_locations(mission),
+            starts=starts,
+            site_of=site_of,
+            site_label=site_label,
+            site_colour=site_colour,
+        )
+
+
+@dataclass(frozen=True)
+class _Placement:
+    """Pinned positions (inches) for ``neato``: coordinates shifted to 0 and scaled."""
+
+    coords: Mapping[str, tuple[float, float]]
+    scale: float
+    min_x: float
+    min_y: float
+    max_x: float
+    max_y: float
+
+    @classmethod
+    def of(cls, graph: Any, large: bool) -> _Placement:
         xs = [graph.coords[v][0] for v in graph.nodes]
         ys = [graph.coords[v][1] for v in graph.nodes]
         span = max(max(xs) - min(xs), max(ys) - min(ys), 1e-9)
@@ -118,64 +136,118 @@ def scenario_dot(mission: Mission) -> tuple[str, str]:
         # inches per coordinate unit: neighbours about 0.45 in apart (0.9 on small maps),
         # and the whole map at most ~12 in wide
         scale = min((0.42 if large else 0.9) / step, 12.0 / span)
+        return cls(graph.coords, scale, min(xs), min(ys), max(xs), max(ys))
+
+    def pos(self, v: str) -> str:
+        x, y = self.coords[v]
+        return f"{(x - self.min_x) * self.scale:.3f},{(y - self.min_y) * self.scale:.3f}!"
+
+    def legend_pos(self) -> str:
+        """Right of the map, level with its top."""
+        x = (self.max_x - self.min_x) * self.scale + 1.9
+        y = (self.max_y - self.min_y) * self.scale
+        return f"{x:.3f},{y:.3f}!"
+
+
+def scenario_dot(mission: Mission) -> tuple[str, str]:
+    """The DOT source of :func:`render_scenario` and the engine to lay it out with."""
+    graph = mission.graph
+    large = len(graph.nodes) > LARGE_MAP
+    placed = bool(graph.nodes) and all(v in graph.coords for v in graph.nodes)
+    marks = _Marks.of(mission)
+    place = _Placement.of(graph, large) if placed else None
+    lines = _header(mission, large, placed)
     for v in graph.nodes:
-        members = [r for r in region_names if v in graph.regions[r]]
-        attrs: dict[str, str | float | int | None] = {}
-        if members:
-            fills = [colours[r] for r in members]
-            attrs["fillcolor"] = ":".join(fills)
-            if len(fills) > 1:
-                attrs["style"] = "wedged"
-        plain = not members and v not in starts and v not in sync_at and v not in site_of
-        if large and plain:
-            attrs["width"] = 0.09
-            attrs["color"] = "#999999"
-        tips = [v]
-        if members:
-            tips.append("regions: " + ", ".join(members))
-        xlabel: list[str] = []
-        if v in starts:
-            xlabel.append("start " + ", ".join(starts[v]))
-            tips.append("start of " + ", ".join(starts[v]))
-        if v in sync_at:
-            attrs["shape"] = "square"
-            if attrs.get("style") == "wedged":
-                attrs["style"] = "striped"  # wedges are for ellipses only
-            attrs["peripheries"] = 2
-            attrs["color"] = SYNC
-            tips.append("sync location of " + ", ".join(sync_at[v]))
-        if v in site_of:
-            attrs["color"] = site_colour[site_of[v][0]]
-            attrs["penwidth"] = 2.2 if large else 2.5
-            tips.append("task site " + ", ".join(site_of[v]))
-            xlabel.extend(site_label.get(v, []))
-        if v in starts:
-            attrs["fontcolor"] = "black"
-        if large:
-            attrs["label"] = ""
-        else:
-            attrs["label"] = v
-        if xlabel:
-            attrs["xlabel"] = "\n".join(xlabel)
-        attrs["tooltip"] = "; ".join(tips)
-        if placed:
-            x, y = graph.coords[v]
-            attrs["pos"] = f"{(x - min(xs)) * scale:.3f},{(y - min(ys)) * scale:.3f}!"
-        lines.append(f"  {quote(v)} {attr_list(**attrs)};")
+        lines.append(f"  {quote(v)} {attr_list(**_node_attrs(v, marks, large, place))};")
     for a, b in graph.edges:
         lines.append(f"  {quote(a)} -- {quote(b)};")
-    legend = _legend(mission, region_names, colours, starts)
-    if placed:
-        x = (max(xs) - min(xs)) * scale + 1.9
-        y = (max(ys) - min(ys)) * scale
-        lines.append(
-            f'  legend [shape=plaintext, style="", fixedsize=false, pos="{x:.3f},{y:.3f}!",'
-        )
+    legend = _legend(mission, list(marks.regions), marks.colours, marks.starts)
+    if place is not None:
+        pos = place.legend_pos()
+        lines.append(f'  legend [shape=plaintext, style="", fixedsize=false, pos="{pos}",')
     else:
         lines.append('  legend [shape=plaintext, style="", fixedsize=false,')
     lines.append(f"    label=<{legend}>];")
     lines.append("}")
-    return "\n".join(lines) + "\n", engine
+    return "\n".join(lines) + "\n", "neato" if placed else "dot"
+
+
+def _header(mission: Mission, large: bool, placed: bool) -> list[str]:
+    """The graph's defaults (smaller nodes on a large map) and its title."""
+    graph = mission.graph
+    layout = "splines=false" if placed else "rankdir=LR"
+    return [
+        "graph scenario {",
+        '  graph [fontname="Helvetica", fontsize=12, labelloc=t, labeljust=l,'
+        f" outputorder=edgesfirst, bgcolor=white, pad=0.3, {layout}];",
+        f'  node [fontname="Helvetica", fontsize={7 if large else 9}, shape=circle, style=filled,'
+        f' fixedsize=true, width={0.16 if large else 0.42}, fillcolor="#f4f4f4",'
+        ' color="#666666", penwidth=0.8];',
+        f'  edge [color="#b0b0b0", penwidth={0.6 if large else 1.0}];',
+        f"  label=<<B>{html_text(mission.name)}</B> · {len(graph.nodes)} nodes, "
+        f"{len(graph.edges)} edges, {len(mission.agents)} agents, horizon {mission.horizon}>;",
+    ]
+
+
+def _node_attrs(
+    v: str, m: _Marks, large: bool, place: _Placement | None
+) -> dict[str, str | float | int | None]:
+    """The attributes of node ``v``: region fill, sync square, site outline, labels, tooltip
+    and pinned position (in this order in the DOT source)."""
+    members = [r for r, nodes in m.regions.items() if v in nodes]
+    attrs: dict[str, str | float | int | None] = {}
+    if members:
+        fills = [m.colours[r] for r in members]
+        attrs["fillcolor"] = ":".join(fills)
+        if len(fills) > 1:
+            attrs["style"] = "wedged"
+    plain = not members and v not in m.starts and v not in m.sync_at and v not in m.site_of
+    if large and plain:
+        attrs["width"] = 0.09
+        attrs["color"] = "#999999"
+    if v in m.sync_at:
+        attrs["shape"] = "square"
+        if attrs.get("style") == "wedged":
+            attrs["style"] = "striped"  # wedges are for ellipses only
+        attrs["peripheries"] = 2
+        attrs["color"] = SYNC
+    if v in m.site_of:
+        attrs["color"] = m.site_colour[m.site_of[v][0]]
+        attrs["penwidth"] = 2.2 if large else 2.5
+    if v in m.starts:
+        attrs["fontcolor"] = "black"
+    attrs["label"] = "" if large else v
+    xlabel = _xlabel(v, m)
+    if xlabel:
+        attrs["xlabel"] = "\n".join(xlabel)
+    attrs["tooltip"] = "; ".join(_tips(v, members, m))
+    if place is not None:
+        attrs["pos"] = place.pos(v)
+    return attrs
+
+
+def _xlabel(v: str, m: _Marks) -> list[str]:
+    """The lines written next to node ``v``: agents starting there, site labels."""
+    lines = []
+    if v in m.starts:
+        lines.append("start " + ", ".join(m.starts[v]))
+    if v in m.site_of:
+        lines.extend(m.site_label.get(v, []))
+    return lines
+
+
+def _tips(v: str, members: list[str], m: _Marks) -> list[str]:
+    """The parts of node ``v``'s tooltip."""
+    tips = [v]
+    if members:
+        tips.append("regions: " + ", ".join(members))
+    if v in m.starts:
+        tips.append("start of " + ", ".join(m.starts[v]))
+    if v in m.sync_at:
+        tips.append("sync location of " + ", ".join(m.sync_at[v]))
+    if v in m.site_of:
+        tips.append("task site " + ", ".join(m.site_of[v]))
+    return tips
 
 
 def _min_gap(graph: Any) -> float:
