@@ -184,7 +184,7 @@ def test_checked_in_scenario_validates_and_matches_the_layout() -> None:
         (at, with_) = mission.sync_rule(uav)
         assert isinstance(at, AtRegion) and at.nodes == frozenset(lay.depots)
         assert isinstance(with_, WithAgent) and with_.agent == lay.coalition[uav]
-    assert [c.property for c in load_scenario(SCENARIO).checks] == [
+    assert [c.spec.name for c in load_scenario(SCENARIO).checks] == [
         "plan",
         "theorem1",
         "recoverability",

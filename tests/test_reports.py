@@ -24,7 +24,7 @@ from lxml import etree
 from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, OK, UNKNOWN, VIOLATED
 from syncguard.cli.verify_cmd import exit_code, file_labels
 from syncguard.model.exceptions import Problem
-from syncguard.scenario import load_scenario
+from syncguard.scenario import CheckEntry, load_scenario
 from syncguard.verifier import PropertyName, PropertySpec, Status, Verdict, check, trace_schema
 from syncguard.verifier.isolate import CheckFailure, Task, budget_verdict
 from syncguard.verifier.report import (
@@ -155,10 +155,7 @@ def _result(
     return CheckResult(
         file="cases/a.yaml",
         index=0,
-        spec=spec,
-        expect=expect,
-        line=3,
-        column=5,
+        entry=CheckEntry(spec, expect, Location(3, 5)),
         verdict=_verdict(status, spec, expect),
         trace_path=trace,
     )
@@ -168,10 +165,7 @@ def _error() -> CheckResult:
     return CheckResult(
         file="cases/a.yaml",
         index=1,
-        spec=PropertySpec("theorem1"),
-        expect=None,
-        line=4,
-        column=5,
+        entry=CheckEntry(PropertySpec("theorem1"), None, Location(4, 5)),
         failure=CheckFailure("RuntimeError: boom", "Traceback ..."),
     )
 
@@ -369,7 +363,7 @@ def test_artifact_uri() -> None:
 
 def test_budget_verdict_is_unknown_with_the_budget_in_the_reason() -> None:
     sc = load_scenario(E1)
-    task = Task(sc.path, sc.sha256, PropertySpec("sync", "U"), 1.5)
+    task = Task(sc.path, sc.sha256, CheckEntry(PropertySpec("sync", "U")), 1.5)
     v = budget_verdict(sc, task, 2.0)
     assert v.status == "unknown" and v.reason == "budget of 1.5 s exhausted"
     assert v.coverage == Coverage("explicit", complete=False)

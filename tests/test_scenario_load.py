@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 from syncguard.model import AtRegion, Mission, PlannerConfig, TaskSite, WithAgent
-from syncguard.scenario import CheckSpec, Scenario, load_scenario, parse_scenario
+from syncguard.model.properties import PropertySpec
+from syncguard.scenario import CheckEntry, Location, Scenario, load_scenario, parse_scenario
 
 ROOT = Path(__file__).parent.parent
 EXAMPLES = Path(__file__).parent / "data" / "examples"
@@ -25,7 +26,7 @@ def test_good_files_load(path: Path) -> None:
     assert scenario.sha256 == hashlib.sha256(path.read_bytes()).hexdigest()
     assert scenario.text == path.read_text(encoding="utf-8")
     for check in scenario.checks:
-        assert check.line >= 1 and check.column >= 1
+        assert check.location.line >= 1 and check.location.column >= 1
 
 
 def test_design_example_fig2() -> None:
@@ -70,12 +71,14 @@ def test_design_example_fig2() -> None:
     assert (env.radius, env.energy_loss, env.max_events) == (1, 0, 1)
     (event,) = m.schedule
     assert (event.step, event.agent, event.to, event.energy_loss) == (2, "A2", "2,2", 0)
-    assert [c.property for c in scenario.checks] == ["plan", "sync", "theorem2", "recoverability"]
-    assert scenario.checks[1] == CheckSpec(
-        property="sync", agent="A2", expect="holds", line=scenario.checks[1].line, column=5
+    assert [c.spec.name for c in scenario.checks] == ["plan", "sync", "theorem2", "recoverability"]
+    assert scenario.checks[1] == CheckEntry(
+        PropertySpec("sync", agent="A2"),
+        expect="holds",
+        location=Location(scenario.checks[1].location.line, 5),
     )
-    assert scenario.checks[3].until_sync is True
-    assert scenario.checks[3].max_steps is None
+    assert scenario.checks[3].spec.until_sync is True
+    assert scenario.checks[3].spec.max_steps is None
 
 
 def test_e1_line_depot() -> None:
@@ -90,13 +93,15 @@ def test_e1_line_depot() -> None:
     assert m.schedule == ()
     checks = scenario.checks
     assert len(checks) == 9
-    assert checks[4] == CheckSpec(
-        "satisfaction", "U", 0, "none", None, False, "violated", checks[4].line, 5
+    assert checks[4] == CheckEntry(
+        PropertySpec("satisfaction", "U", 0, "none", None, False),
+        "violated",
+        Location(checks[4].location.line, 5),
     )
-    assert checks[8].max_steps == 2 and not checks[8].until_sync
+    assert checks[8].spec.max_steps == 2 and not checks[8].spec.until_sync
     text = (EXAMPLES / "e1_line_depot.yaml").read_text(encoding="utf-8").splitlines()
     for check in checks:
-        assert "property:" in text[check.line - 1]
+        assert "property:" in text[check.location.line - 1]
 
 
 def test_e2_rendezvous() -> None:
@@ -119,7 +124,7 @@ def test_e3_no_energy_defaults() -> None:
     assert energy.recharge is None
     assert m.sync == {} and m.envelope is None and m.task_updates == ()
     assert m.planner == PlannerConfig()
-    assert scenario.checks == (CheckSpec("plan", expect="violated", line=13, column=5),)
+    assert scenario.checks == (CheckEntry(PropertySpec("plan"), "violated", Location(13, 5)),)
 
 
 MINIMAL = """\
@@ -145,14 +150,15 @@ def test_minimal_defaults() -> None:
     assert (energy.initial, energy.move_cost, energy.wait_cost) == (5, 1, 0)
     assert m.tasks == () and m.schedule == () and m.envelope is None
     assert m.initial_state()[0].node == "1,1"
-    (check,) = scenario.checks
-    assert (check.property, check.agent, check.from_step, check.max_steps) == (
+    (entry,) = scenario.checks
+    check = entry.spec
+    assert (check.name, check.agent, check.from_step, check.max_steps) == (
         "recoverability",
         "U",
         1,
         2,
     )
-    assert (check.line, check.column) == (9, 5)
+    assert entry.location == Location(9, 5)
     assert scenario.path == "minimal.yaml"
     assert scenario.sha256 == hashlib.sha256(MINIMAL.encode()).hexdigest()
 

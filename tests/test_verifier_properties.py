@@ -19,7 +19,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 
 from explicit_checker import Spec, check_explicit
-from syncguard.scenario import CheckSpec, Scenario, load_scenario
+from syncguard.scenario import CheckEntry, Scenario, load_scenario
 from syncguard.verifier import PROPERTIES, PropertySpec, check, replay
 
 DATA = Path(__file__).parent / "data"
@@ -33,8 +33,8 @@ def _entries(paths: list[Path]) -> list[tuple[Path, int]]:
 
 def _id(entry: tuple[Path, int]) -> str:
     path, i = entry
-    c = load_scenario(path).checks[i]
-    parts = [path.stem, c.property]
+    c = load_scenario(path).checks[i].spec
+    parts = [path.stem, c.name]
     if c.agent:
         parts.append(c.agent)
     if c.from_step:
@@ -48,20 +48,17 @@ def _id(entry: tuple[Path, int]) -> str:
     return "-".join(parts)
 
 
-def _spec(c: CheckSpec) -> PropertySpec:
-    return PropertySpec(c.property, c.agent, c.from_step, c.assume, c.max_steps, c.until_sync)
-
-
-def _verify(scenario: Scenario, c: CheckSpec) -> str:
-    verdict = check(scenario, _spec(c), expect=c.expect)
+def _verify(scenario: Scenario, c: CheckEntry) -> str:
+    verdict = check(scenario, c.spec, expect=c.expect)
     if verdict.status == "violated":
         assert verdict.trace is not None and verdict.violation is not None
         assert replay(verdict.trace, scenario.mission, scenario.sha256).confirmed
     return verdict.status
 
 
-def _explicit(scenario: Scenario, c: CheckSpec) -> str:
-    spec = Spec(c.property, c.agent, c.from_step, c.assume, c.max_steps, c.until_sync)
+def _explicit(scenario: Scenario, c: CheckEntry) -> str:
+    p = c.spec
+    spec = Spec(p.name, p.agent, p.from_step, p.assume, p.max_steps, p.until_sync)
     return check_explicit(scenario.mission, spec).status
 
 
@@ -79,13 +76,13 @@ def test_hand_made_expects(entry: tuple[Path, int]) -> None:
 
 
 def test_every_property_holds_and_is_violated_somewhere() -> None:
-    seen = {(c.property, c.expect) for p in HAND for c in load_scenario(p).checks}
+    seen = {(c.spec.name, c.expect) for p in HAND for c in load_scenario(p).checks}
     for name in PROPERTIES:
         assert (name, "holds") in seen, name
         assert (name, "violated") in seen, name
     # Dropping the hypothesis finds a violation where the hypothesis made the property hold.
     pairs = {
-        (p.stem, c.property, c.agent, c.from_step, c.assume, c.expect)
+        (p.stem, c.spec.name, c.spec.agent, c.spec.from_step, c.spec.assume, c.expect)
         for p in HAND
         for c in load_scenario(p).checks
     }

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from syncguard.scenario import load_scenario
+from syncguard.scenario import CheckEntry, load_scenario
 from syncguard.verifier import PropertySpec, Verdict
 from syncguard.verifier.isolate import GRACE_SECONDS, TEST_SLEEP_ENV, IsolatedChecker, Task
 
@@ -104,7 +104,7 @@ def test_budget_is_counted_from_the_hand_over_not_from_the_start_of_the_check(
     ``unknown`` by itself, before the hard stop, and so is not killed (it is reused)."""
     monkeypatch.setenv(TEST_SLEEP_ENV, "1.05")
     scenario = load_scenario(str(E1))
-    task = Task(scenario.path, scenario.sha256, PropertySpec(name="plan"), budget_seconds=1.0)
+    task = Task(scenario.path, scenario.sha256, CheckEntry(PropertySpec(name="plan")), 1.0)
     with IsolatedChecker() as checker:
         first = checker.run(scenario, task)
         assert isinstance(first, Verdict), first
@@ -121,7 +121,7 @@ def test_the_budget_does_not_include_the_worker_start_up(monkeypatch: pytest.Mon
     shorter than a start-up gives the check its time after the hand-over."""
     monkeypatch.delenv(TEST_SLEEP_ENV, raising=False)
     scenario = load_scenario(str(E1))
-    task = Task(scenario.path, scenario.sha256, PropertySpec(name="plan"), budget_seconds=0.3)
+    task = Task(scenario.path, scenario.sha256, CheckEntry(PropertySpec(name="plan")), 0.3)
     with IsolatedChecker() as checker:
         verdict = checker.run(scenario, task)
     assert isinstance(verdict, Verdict) and verdict.status == "holds", verdict

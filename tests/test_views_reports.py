@@ -15,7 +15,7 @@ from syncguard.model.constraints import PlanningProblem
 from syncguard.model.exceptions import Problem
 from syncguard.planner import Solution, SyncPlanner, solve
 from syncguard.planner.oracle import SolveStats, Unknown
-from syncguard.scenario import load_scenario
+from syncguard.scenario import CheckEntry, Location, load_scenario
 from syncguard.verifier import PropertySpec, check
 from syncguard.verifier.isolate import CheckFailure
 from syncguard.verifier.report import CheckResult, FileResult
@@ -43,9 +43,17 @@ def test_verify_text_report_of_a_violation_and_an_error() -> None:
     spec = PropertySpec(name="theorem2")
     verdict = check(sc, spec)
     assert verdict.status == "violated"
-    ok = CheckResult(str(FIRST), 0, spec, None, 27, 5, verdict=verdict, trace_path="t/x.json")
+    ok = CheckResult(
+        str(FIRST),
+        0,
+        CheckEntry(spec, None, Location(27, 5)),
+        verdict=verdict,
+        trace_path="t/x.json",
+    )
     failure = CheckFailure("kaboom", seconds=0.25)
-    boom = CheckResult(str(FIRST), 1, PropertySpec(name="plan"), "holds", 0, 0, failure=failure)
+    boom = CheckResult(
+        str(FIRST), 1, CheckEntry(PropertySpec(name="plan"), "holds"), failure=failure
+    )
     bad = FileResult("bad.yaml", problems=(Problem("bad.yaml", 1, 1, "x", "y"),))
     files = [FileResult(str(FIRST), checks=(ok, boom)), bad]
     blocks = text_report(files, "t")

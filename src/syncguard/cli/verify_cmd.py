@@ -23,9 +23,9 @@ from syncguard.cli import helptext, output
 from syncguard.cli.common import write_json
 from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, INTERRUPTED, OK, UNKNOWN, VIOLATED
 from syncguard.model.exceptions import Problem, ScenarioError
-from syncguard.model.properties import is_property_name
-from syncguard.scenario import CheckSpec, Scenario, load_scenario
-from syncguard.verifier import PROPERTIES, PropertySpec, Status, Verdict
+from syncguard.model.properties import NEEDS_AGENT, TAKES_NO_AGENT, is_property_name
+from syncguard.scenario import CheckEntry, Scenario, load_scenario
+from syncguard.verifier import PROPERTIES, PropertySpec, Verdict
 from syncguard.verifier.isolate import CheckFailure, IsolatedChecker, Task
 from syncguard.verifier.report import (
     CheckResult,
@@ -37,9 +37,6 @@ from syncguard.verifier.report import (
 from syncguard.verifier.trace import Trace
 from syncguard.views.progress import progress_bar
 from syncguard.views.verify_text import text_report
-
-NEEDS_AGENT = ("sync", "satisfaction")
-NO_AGENT = ("plan", "theorem1", "theorem2")
 
 
 class Format(StrEnum):
@@ -57,22 +54,7 @@ class Job:
 
     file: int
     index: int
-    spec: PropertySpec
-    expect: Status | None
-    line: int
-    column: int
-
-
-def spec_of(entry: CheckSpec) -> PropertySpec:
-    """The property of a scenario's ``check:`` entry."""
-    return PropertySpec(
-        name=entry.property,
-        agent=entry.agent,
-        from_step=entry.from_step,
-        assume=entry.assume,
-        max_steps=entry.max_steps,
-        until_sync=entry.until_sync,
-    )
+    entry: CheckEntry
 
 
 def file_labels(paths: list[str]) -> list[str]:
@@ -111,7 +93,7 @@ def _options(prop: str | None, agent: str | None, timeout: float | None) -> None
         raise _usage("--agent only applies with --property")
     if prop in NEEDS_AGENT and agent is None:
         raise _usage(f"--property {prop} needs --agent AGENT")
-    if prop in NO_AGENT and agent is not None:
+    if prop in TAKES_NO_AGENT and agent is not None:
         raise _usage(f"--property {prop} takes no --agent")
     if timeout is not None and not timeout > 0:
         raise _usage(f"--timeout: must be a positive number of seconds, not {timeout:g}")
@@ -127,11 +109,11 @@ def _jobs(
             message = f"unknown agent {agent!r} (agents: {', '.join(names)})"
             return [], [Problem(path, 0, 0, "--agent", message)]
         spec = PropertySpec(name=prop, agent=agent, until_sync=prop == "recoverability")
-        return [Job(index, 0, spec, None, 0, 0)], []
+        return [Job(index, 0, CheckEntry(spec))], []
     if not sc.checks:
         message = "no check: entries to verify (add some, or give --property)"
         return [], [Problem(path, 0, 0, "check", message)]
-    jobs = [Job(index, i, spec_of(c), c.expect, c.line, c.column) for i, c in enumerate(sc.checks)]
+    jobs = [Job(index, i, entry) for i, entry in enumerate(sc.checks)]
     return jobs, []
 
 
@@ -264,14 +246,14 @@ def _check_all(
         for job in jobs:
             scenario = inputs[job.file].scenario
             assert scenario is not None
-            what = f"{files[job.file]}: {job.spec.label()}"
+            what = f"{files[job.file]}: {job.entry.spec.label()}"
 
             def show(runs: int, states: int, what: str = what) -> None:
                 bar.describe(f"{what} ({runs} runs, {states} states)")
 
             bar.describe(what)
             outcome = _check(checker, scenario, job, timeout, show)
-            trace_name = f"{labels[job.file]}.{job.index}.{job.spec.name}.trace.json"
+            trace_name = f"{labels[job.file]}.{job.index}.{job.entry.spec.name}.trace.json"
             results[job.file].append(_result(files[job.file], job, outcome, traces, trace_name))
             bar.advance()
     return results
@@ -285,7 +267,7 @@ def _check(
     show: Callable[[int, int], None],
 ) -> Verdict | CheckFailure:
     """Run one job; Ctrl-C exits 130 at once."""
-    task = Task(scenario.path, scenario.sha256, job.spec, timeout, job.expect, job.line, job.column)
+    task = Task(scenario.path, scenario.sha256, job.entry, timeout)
     started = time.monotonic()
     try:
         outcome = checker.run(scenario, task, show)
@@ -306,14 +288,11 @@ def _result(
     result = CheckResult(
         file=path,
         index=job.index,
-        spec=job.spec,
-        expect=job.expect,
-        line=job.line,
-        column=job.column,
+        entry=job.entry,
     )
     if isinstance(outcome, CheckFailure):
         output.stderr().print(
-            f"syncguard: internal error while checking {path}: {job.spec.label()}: "
+            f"syncguard: internal error while checking {path}: {job.entry.spec.label()}: "
             f"{outcome.message}\n"
             "This is a bug in syncguard; please report it with the command line and "
             "the input files.",

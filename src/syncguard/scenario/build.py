@@ -6,9 +6,10 @@ from syncguard.model.agents import Agent, Energy, Recharge
 from syncguard.model.disturbance import DisturbanceEvent, Envelope
 from syncguard.model.graph import Graph
 from syncguard.model.mission import Mission, PlannerConfig
+from syncguard.model.properties import PropertySpec
 from syncguard.model.sync import AtRegion, SyncClause, WithAgent
 from syncguard.model.tasks import TaskSite, TaskUpdate
-from syncguard.scenario.document import CheckSpec
+from syncguard.scenario.document import CheckEntry, Location
 from syncguard.scenario.schema import AgentSpec, GraphSpec, ScenarioSpec, TaskSpec
 from syncguard.scenario.yaml_nodes import LocatedDocument
 
@@ -129,22 +130,23 @@ def build_mission(spec: ScenarioSpec) -> Mission:
     )
 
 
-def build_checks(spec: ScenarioSpec, doc: LocatedDocument) -> tuple[CheckSpec, ...]:
+def build_checks(spec: ScenarioSpec, doc: LocatedDocument) -> tuple[CheckEntry, ...]:
     """The ``check:`` entries with their positions in the file."""
     out = []
     for i, c in enumerate(spec.check):
         line, column = doc.value_position(("check", i))
         out.append(
-            CheckSpec(
-                property=c.property,
-                agent=c.agent,
-                from_step=c.from_,
-                assume=c.assume,
-                max_steps=c.max_steps,
-                until_sync=c.until_sync,
+            CheckEntry(
+                PropertySpec(
+                    name=c.property,
+                    agent=c.agent,
+                    from_step=c.from_,
+                    assume=c.assume,
+                    max_steps=c.max_steps,
+                    until_sync=c.until_sync,
+                ),
                 expect=c.expect,
-                line=line,
-                column=column,
+                location=Location(line, column),
             )
         )
     return tuple(out)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any, TypeGuard
 
 from syncguard.model.exceptions import Problem
+from syncguard.model.properties import NEEDS_AGENT, TAKES_NO_AGENT
 from syncguard.scenario.suggest import Budget, Suggester
 from syncguard.scenario.yaml_nodes import LocatedDocument, Path, format_path
 
@@ -561,9 +562,9 @@ class SemanticChecker:
                 self.agent_ref((*path, "agent"), agent)
             if not isinstance(prop, str) or not self.ok((*path, "property")):
                 continue
-            if prop in ("sync", "satisfaction") and agent is None:
+            if prop in NEEDS_AGENT and agent is None:
                 self.error(path, f"property {prop} needs agent: NAME")
-            if prop in ("plan", "theorem1", "theorem2") and agent is not None:
+            if prop in TAKES_NO_AGENT and agent is not None:
                 self.error((*path, "agent"), f"property {prop} takes no agent", at_key=True)
             max_steps = entry.get("max_steps")
             until_sync = entry.get("until_sync") is True

@@ -5,43 +5,25 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from syncguard.model.mission import Mission
-from syncguard.model.properties import PropertyName, Status
+from syncguard.model.properties import PropertySpec, Status
 
 
 @dataclass(frozen=True)
-class CheckSpec:
-    """One entry of a scenario's ``check:`` list (docs/design.md §5, §6).
+class Location:
+    """Where a ``check:`` entry is in the scenario file (1-based; 0: not from a file)."""
 
-    Parameters
-    ----------
-    property
-        ``plan``, ``theorem1``, ``sync``, ``satisfaction``, ``theorem2`` or ``recoverability``.
-    agent
-        The agent the property is about (required for ``sync`` and ``satisfaction``; for
-        ``recoverability`` it restricts the check to one agent).
-    from_step
-        The step of the plan the property speaks of (YAML key ``from``, default 0).
-    assume
-        ``"none"`` drops the property's hypothesis; ``None`` keeps it.
-    max_steps
-        ``recoverability``: the bound ``n``.
-    until_sync
-        ``recoverability``: bound ``n`` by the steps to the agent's next sync.
-    expect
-        The verdict CI expects, if any.
-    line, column
-        1-based position of the entry in the scenario file (for SARIF and messages).
-    """
-
-    property: PropertyName
-    agent: str | None = None
-    from_step: int = 0
-    assume: str | None = None
-    max_steps: int | None = None
-    until_sync: bool = False
-    expect: Status | None = None
     line: int = 0
     column: int = 0
+
+
+@dataclass(frozen=True)
+class CheckEntry:
+    """One entry of a scenario's ``check:`` list (docs/design.md §5, §6): what to check, the
+    verdict CI expects (if any), and where the entry is (for SARIF and messages)."""
+
+    spec: PropertySpec
+    expect: Status | None = None
+    location: Location = Location()
 
 
 @dataclass(frozen=True)
@@ -63,7 +45,7 @@ class Scenario:
     """
 
     mission: Mission
-    checks: tuple[CheckSpec, ...]
+    checks: tuple[CheckEntry, ...]
     path: str
     sha256: str
     text: str

@@ -33,12 +33,11 @@ from multiprocessing.connection import Connection
 from multiprocessing.process import BaseProcess
 from typing import Any
 
-from syncguard.model.properties import PropertySpec
-from syncguard.scenario import Scenario, load_scenario
+from syncguard.scenario import CheckEntry, Scenario, load_scenario
 from syncguard.verifier.check import check
 from syncguard.verifier.properties import planned_by
 from syncguard.verifier.search import SearchCounts
-from syncguard.verifier.verdict import CheckContext, Coverage, Location, Status, Verdict
+from syncguard.verifier.verdict import CheckContext, Coverage, Verdict
 
 TEST_SLEEP_ENV = "SYNCGUARD_TEST_SLEEP"
 """Environment variable of the test-only sleep hook (seconds, in the worker, before a check)."""
@@ -57,15 +56,12 @@ _POLL = 0.05
 @dataclass(frozen=True)
 class Task:
     """One check for the worker: the scenario file (with the hash the parent loaded), the
-    property, and the entry's ``expect`` and position."""
+    ``check:`` entry, and the budget."""
 
     path: str
     sha256: str
-    spec: PropertySpec
+    entry: CheckEntry
     budget_seconds: float | None = None
-    expect: Status | None = None
-    line: int = 0
-    column: int = 0
 
 
 @dataclass(frozen=True)
@@ -129,20 +125,22 @@ def _run_task(
 
     return check(
         scenario,
-        task.spec,
+        task.entry.spec,
         budget_seconds=budget,
         on_progress=progress,
-        expect=task.expect,
-        location=Location(task.line, task.column),
+        expect=task.entry.expect,
+        location=task.entry.location,
         started=received,  # loading counts against the budget too
     )
 
 
 def budget_verdict(scenario: Scenario, task: Task, seconds: float) -> Verdict:
     """The ``unknown`` verdict of a check that was stopped when its budget ran out."""
-    mission = planned_by(scenario.mission, task.spec.algorithm)
-    location = Location(task.line, task.column)
-    ctx = CheckContext.of(scenario, task.spec, mission, expect=task.expect, location=location)
+    entry = task.entry
+    mission = planned_by(scenario.mission, entry.spec.algorithm)
+    ctx = CheckContext.of(
+        scenario, entry.spec, mission, expect=entry.expect, location=entry.location
+    )
     reason = f"budget of {task.budget_seconds:g} s exhausted"
     return Verdict(ctx, "unknown", reason, Coverage("explicit", complete=False), seconds=seconds)
 

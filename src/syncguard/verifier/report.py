@@ -22,7 +22,8 @@ from urllib.parse import quote
 
 from syncguard import __version__
 from syncguard.model.exceptions import Problem
-from syncguard.model.properties import PROPERTIES, PropertySpec
+from syncguard.model.properties import PROPERTIES, PropertySpec, Status
+from syncguard.scenario import CheckEntry
 from syncguard.verifier.isolate import CheckFailure
 from syncguard.verifier.verdict import Verdict
 
@@ -50,13 +51,26 @@ class CheckResult:
 
     file: str
     index: int
-    spec: PropertySpec
-    expect: str | None
-    line: int
-    column: int
+    entry: CheckEntry
     verdict: Verdict | None = None
     failure: CheckFailure | None = None
     trace_path: str | None = None
+
+    @property
+    def spec(self) -> PropertySpec:
+        return self.entry.spec
+
+    @property
+    def expect(self) -> Status | None:
+        return self.entry.expect
+
+    @property
+    def line(self) -> int:
+        return self.entry.location.line
+
+    @property
+    def column(self) -> int:
+        return self.entry.location.column
 
     @property
     def label(self) -> str:

@@ -16,7 +16,7 @@ from syncguard.encodings import z3_version
 from syncguard.model import Mission
 from syncguard.model.mission import Algorithm
 from syncguard.model.properties import STATUSES, PropertySpec, Status, is_status
-from syncguard.scenario import Scenario
+from syncguard.scenario import Location, Scenario
 from syncguard.verifier.coverage import Bound, Coverage, EnvelopeBound, JsonValue, Violation
 from syncguard.verifier.trace import Trace
 
@@ -71,14 +71,6 @@ class RecoveryRow:
             "worst_n_star": self.worst_n_star,
             "unrecoverable": list(self.unrecoverable),
         }
-
-
-@dataclass(frozen=True)
-class Location:
-    """Where the ``check:`` entry is in the scenario file (1-based; 0: not from a file)."""
-
-    line: int = 0
-    column: int = 0
 
 
 @dataclass(frozen=True)
