@@ -7,6 +7,7 @@ import json
 from typing import Any
 
 from rich.table import Table
+from rich.text import Text
 
 from syncguard.executor import serialize
 from syncguard.model import JointPlan, Mission
@@ -47,13 +48,13 @@ def plan_table(mission: Mission, plan: JointPlan) -> Table:
     table = Table(box=None, pad_edge=False, show_edge=False)
     table.add_column("step", justify="right")
     for name in mission.agent_names:
-        table.add_column(name)
+        table.add_column(Text(name))  # names are data: never read as rich markup
     for k in range(plan.start, plan.end + 1):
         joint = plan.at(k)
         cells = []
         for name, state in zip(mission.agent_names, joint, strict=True):
             mark = "*" if not mission.always_in_sync(name) and mission.in_sync(name, joint) else ""
-            cells.append(f"{state}{mark}")
+            cells.append(Text(f"{state}{mark}"))
         table.add_row(str(k), *cells)
     return table
 

@@ -206,7 +206,7 @@ def trace_table(
     table = Table(show_lines=True)
     table.add_column("step", justify="right")
     for name in agents:
-        table.add_column(name)
+        table.add_column(Text(name))  # names are data: never read as rich markup
     table.add_column("sites / planner")
     shown = 0
     for i, rec in enumerate(trace.records):

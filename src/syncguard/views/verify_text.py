@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections import Counter
 
 from rich.table import Table
+from rich.text import Text
 
 from syncguard.verifier.report import CheckResult, FileResult
 
@@ -39,11 +40,11 @@ def summary_table(files: list[FileResult]) -> Table:
         table.add_column(name, justify=justify)  # type: ignore[arg-type]
     for f in files:
         if f.problems:
-            table.add_row(f.path, "(scenario)", "invalid", "", MARKS[False], "")
+            table.add_row(Text(f.path), "(scenario)", "invalid", "", MARKS[False], "")
         for c in f.checks:
-            table.add_row(
-                f.path,
-                c.label,
+            table.add_row(  # paths and labels are data: never read as rich markup
+                Text(f.path),
+                Text(c.label),
                 c.status,
                 c.expect or "",
                 MARKS[c.matches] if c.verdict is not None else MARKS[False],
