@@ -8,6 +8,7 @@ answer, not an error: the planner returns it (``syncguard.planner.Infeasible``),
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 
@@ -71,6 +72,29 @@ class TraceError(SyncguardError, ValueError):
 
 class BudgetExceeded(SyncguardError, TimeoutError):
     """A check ran out of its time budget; the verdict is ``unknown``, never a guess."""
+
+
+class RenderError(SyncguardError, ValueError):
+    """The picture cannot be written: unknown suffix, missing directory, bad input data."""
+
+
+class GraphvizNotFound(SyncguardError, RuntimeError):
+    """The graphviz program (``dot``/``neato``) is not installed.
+
+    ``written`` lists the files written anyway (the ``.dot`` source).
+    """
+
+    def __init__(self, message: str, written: Sequence[str]) -> None:
+        super().__init__(message)
+        self.written: tuple[str, ...] = tuple(written)
+
+
+class OutputError(SyncguardError, OSError):
+    """An output file cannot be written: its directory is missing, or writing it failed.
+
+    The message is the whole story, ``PATH: directory DIR does not exist`` or ``PATH: cannot
+    write the WHAT: REASON``; the target is then unchanged and no temporary file is left behind.
+    """
 
 
 class InternalError(SyncguardError, RuntimeError):

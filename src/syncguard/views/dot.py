@@ -12,12 +12,11 @@ from __future__ import annotations
 
 import html
 import subprocess
-from collections.abc import Sequence
 from pathlib import Path
 
 import graphviz
 
-from syncguard.model.exceptions import SyncguardError
+from syncguard.model.exceptions import GraphvizNotFound, RenderError
 from syncguard.views.files import write_atomic
 
 FORMATS = (".svg", ".png", ".dot")
@@ -27,21 +26,6 @@ INSTALL_HINT = (
     "install graphviz to draw it: 'apt-get install graphviz' (Debian, Ubuntu), "
     "'brew install graphviz' (macOS), or see https://graphviz.org/download/"
 )
-
-
-class RenderError(SyncguardError, ValueError):
-    """The picture cannot be written: unknown suffix, missing directory, bad input data."""
-
-
-class GraphvizNotFound(SyncguardError, RuntimeError):
-    """The graphviz program (``dot``/``neato``) is not installed.
-
-    ``written`` lists the files written anyway (the ``.dot`` source).
-    """
-
-    def __init__(self, message: str, written: Sequence[str]) -> None:
-        super().__init__(message)
-        self.written: tuple[str, ...] = tuple(written)
 
 
 # -- writing ------------------------------------------------------------------------------

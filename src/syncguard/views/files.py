@@ -17,17 +17,9 @@ import tempfile
 import threading
 from pathlib import Path
 
-from syncguard.model.exceptions import SyncguardError
+from syncguard.model.exceptions import OutputError
 
 _UMASK_LOCK = threading.Lock()
-
-
-class OutputError(SyncguardError, OSError):
-    """An output file cannot be written: its directory is missing, or writing it failed.
-
-    The message is the whole story, ``PATH: directory DIR does not exist`` or ``PATH: cannot
-    write the WHAT: REASON``; the target is then unchanged and no temporary file is left behind.
-    """
 
 
 def current_umask() -> int:
