@@ -16,8 +16,9 @@ import pytest
 
 from syncguard.cli.main import run
 from syncguard.model import Agent, Graph, Mission
-from syncguard.model.exceptions import SyncguardError
+from syncguard.model.exceptions import SyncguardError, TraceError
 from syncguard.scenario import load_scenario
+from syncguard.verifier.trace import RunRecord, load_trace, load_trace_or_run
 from syncguard.views.dot import GraphvizNotFound, RenderError
 from syncguard.views.plan_versions import VIOLATION, plan_versions, render_plan_versions
 from syncguard.views.scenario_map import render_scenario, scenario_dot
@@ -80,10 +81,11 @@ def test_the_corpus_is_there() -> None:
 @pytest.mark.parametrize("trace_path", TRACES, ids=lambda p: f"{p.parent.parent.name}/{p.name}")
 def test_every_case_study_trace_renders(trace_path: Path, tmp_path: Path) -> None:
     trace = _load(trace_path)
+    typed = load_trace(trace_path)
     svg = tmp_path / "plans.svg"
     png = tmp_path / "plans.png"
-    assert render_plan_versions(trace, str(svg)) == [str(svg)]
-    assert render_plan_versions(trace, str(png)) == [str(png)]
+    assert render_plan_versions(typed, str(svg)) == [str(svg)]
+    assert render_plan_versions(typed, str(png)) == [str(png)]
     assert png.read_bytes()[:8] == PNG_MAGIC
     text = _svg_text(svg)
     for agent in trace["agents"]:
@@ -96,7 +98,7 @@ def test_every_case_study_trace_renders(trace_path: Path, tmp_path: Path) -> Non
 def test_plan_versions_of_the_fig2_sync_trace() -> None:
     """Hand-checked against the trace: A2 is pushed at step 2 and recovers (n* = 4); A1 and
     A2 sync at depots at steps 4 (both), 5 (A1), 6 (A2) and 7 (both); G syncs every step."""
-    pv = plan_versions(_load(FIG2_SYNC))
+    pv = plan_versions(load_trace(FIG2_SYNC))
     assert pv.agents == ("G", "A1", "A2")
     assert pv.steps == tuple(range(9))
     assert all(c.new for c in pv.planner)
@@ -128,7 +130,7 @@ def test_plan_versions_of_the_fig2_sync_trace() -> None:
 
 def test_plan_versions_dot_source(tmp_path: Path) -> None:
     out = tmp_path / "plans.dot"
-    assert render_plan_versions(_load(FIG2_SYNC), str(out)) == [str(out)]
+    assert render_plan_versions(load_trace(FIG2_SYNC), str(out)) == [str(out)]
     src = out.read_text("utf-8")
     assert src.startswith("digraph plan_versions {")
     # rows: P (planner), A0 = G, A1 = A1, A2 = A2; columns 0..8
@@ -156,26 +158,36 @@ def test_a_simulate_run_record_renders(tmp_path: Path) -> None:
     record = tmp_path / "run.json"
     assert run(["simulate", str(FIG2 / "scenario.yaml"), "--out", str(record)]) == 0
     data = _load(record)
-    pv = plan_versions(data)
+    typed = load_trace_or_run(record)
+    assert isinstance(typed, RunRecord) and typed.to_data() == data
+    pv = plan_versions(typed)
     assert pv.violation_step is None
     assert pv.title == "fig2-demo"
     out = tmp_path / "run.svg"
-    render_plan_versions(data, str(out))
+    render_plan_versions(typed, str(out))
     text = _svg_text(out)
     assert all(a in text for a in data["agents"])
     assert "violation at step" not in text
 
 
-def test_not_a_trace_is_a_render_error(tmp_path: Path) -> None:
-    with pytest.raises(RenderError, match="no steps"):
-        render_plan_versions({"format": "syncguard-trace/1"}, str(tmp_path / "x.svg"))
-    with pytest.raises(RenderError, match="bad step record"):
-        render_plan_versions({"steps": [{"step": 0}]}, str(tmp_path / "x.dot"))
-    assert not list(tmp_path.iterdir())
+def test_not_a_trace_or_run_record_is_a_located_trace_error(tmp_path: Path) -> None:
+    """What the renderers draw is decoded first, by the one reader of the format."""
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "syncguard-trace/1"}', "utf-8")
+    with pytest.raises(TraceError, match="required property"):
+        load_trace_or_run(bad)
+    run_record = tmp_path / "run.json"
+    run_record.write_text(
+        '{"mission": "m", "agents": ["A"], "horizon": 1, "steps": [{"step": 0}], '
+        '"outcome": {"task_time": null, "aborted": false, "aborts": []}}',
+        "utf-8",
+    )
+    with pytest.raises(TraceError, match=r"steps\[0\]"):
+        load_trace_or_run(run_record)
 
 
 def test_bad_output_paths(tmp_path: Path) -> None:
-    trace = _load(FIG2_SYNC)
+    trace = load_trace(FIG2_SYNC)
     with pytest.raises(RenderError, match="does not exist"):
         render_plan_versions(trace, str(tmp_path / "missing" / "x.svg"))
     with pytest.raises(RenderError, match=r"use \.svg, \.png or \.dot"):
@@ -327,7 +339,7 @@ def test_missing_dot_in_process(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
     monkeypatch.setattr(graphviz.Source, "pipe", missing)
     out = tmp_path / "plans.svg"
     with pytest.raises(GraphvizNotFound) as info:
-        render_plan_versions(_load(FIG2_SYNC), str(out))
+        render_plan_versions(load_trace(FIG2_SYNC), str(out))
     exc = info.value
     assert isinstance(exc, SyncguardError) and isinstance(exc, RuntimeError)
     assert exc.written == (str(tmp_path / "plans.dot"),)

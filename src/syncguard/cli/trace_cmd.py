@@ -20,8 +20,8 @@ from syncguard.cli.common import load_or_exit, render_or_exit, write_file
 from syncguard.cli.exit_codes import BAD_INPUT, OK, VIOLATED
 from syncguard.model import ScenarioError, TraceError
 from syncguard.scenario import Scenario, load_scenario
-from syncguard.verifier import replay, trace_schema
-from syncguard.verifier.trace import Trace, check_schema, load_trace, parse_trace, read_json
+from syncguard.verifier import replay
+from syncguard.verifier.trace import Trace, load_trace, load_trace_or_run
 from syncguard.views.trace_table import header_lines, trace_table, violation_place
 
 
@@ -334,21 +334,16 @@ def render_command(
     parent = Path(out_file).parent
     if not parent.is_dir():
         raise _bad(f"-o {out_file}: directory {parent} does not exist")
-    trace: Trace | None = None
     try:
-        data = read_json(trace_file)
-        if isinstance(data, dict) and viewer.is_run_record(data):
-            check_schema(trace_file, data, viewer.run_record_schema(trace_schema()))
-        else:
-            trace = parse_trace(data, trace_file)
-            data = trace.to_data()
+        source = load_trace_or_run(trace_file)
     except TraceError as exc:
         raise _bad_trace(exc) from None
     if suffix != ".html":
         from syncguard.views.plan_versions import render_plan_versions
 
-        render_or_exit(render_plan_versions, data, out_file)
+        render_or_exit(render_plan_versions, source, out_file)
         raise typer.Exit(OK)
+    trace = source if isinstance(source, Trace) else None
     warnings: list[str] = []
     mission = None
     path: str | None = scenario
@@ -363,13 +358,13 @@ def render_command(
         mission = sc.mission
         if trace is not None and sc.sha256 != trace.scenario.sha256:
             warnings.append(f"scenario {path} changed since the trace was written (SHA-256)")
-        unknown = [a for a in data["agents"] if a not in mission.agent_names]
+        unknown = [a for a in source.agents if a not in mission.agent_names]
         if unknown:
             raise _bad(f"{path}: has no agent {unknown[0]!r} of {trace_file}; wrong --scenario?")
     elif trace is None:
         warnings.append("a run record does not name its scenario: give --scenario FILE for the map")
     view = viewer.view_data(
-        trace if trace is not None else data,
+        source,
         mission,
         source=Path(trace_file).name,
         scenario_path=path,

@@ -432,27 +432,6 @@ def check_schema(path: str, data: Any, schema: dict[str, Any] | None = None) -> 
         raise TraceError(messages)
 
 
-def check_steps(steps: Any, path: str = "steps") -> None:
-    """Check ``steps`` against the trace schema's step records (a trace's or run record's).
-
-    Raises
-    ------
-    syncguard.model.TraceError
-        Every (up to :data:`MAX_SCHEMA_ERRORS`) problem, located by its JSON path.
-    """
-    schema = trace_schema()
-    check_schema(
-        path,
-        steps,
-        {
-            "$schema": schema["$schema"],
-            "type": "array",
-            "items": {"$ref": "#/$defs/step"},
-            "$defs": schema["$defs"],
-        },
-    )
-
-
 def parse_trace(data: Any, path: str = "<trace>") -> Trace:
     """Check ``data`` (a parsed JSON document) against the trace schema and decode it: the one
     place a trace is read.
@@ -496,6 +475,92 @@ def parse_trace(data: Any, path: str = "<trace>") -> Trace:
     )
 
 
+@dataclass(frozen=True)
+class RunRecord:
+    """A run record of ``simulate --out``, as values: the mission's name, its agents and
+    horizon, every step's :class:`~syncguard.executor.StepRecord` and the outcome. It shares
+    the step records and their decoder with :class:`Trace`; :meth:`to_data` is the file's JSON."""
+
+    mission: str
+    agents: tuple[str, ...]
+    horizon: int
+    records: tuple[StepRecord, ...]
+    outcome: Outcome
+
+    def to_data(self) -> dict[str, JsonValue]:
+        return {
+            "mission": self.mission,
+            "agents": list(self.agents),
+            "horizon": self.horizon,
+            "steps": [step_data(self.agents, r) for r in self.records],
+            "outcome": outcome_data(self.outcome),
+        }
+
+
+def is_run_record(data: object) -> bool:
+    """A ``simulate --out`` run record (mission, agents, steps, outcome; no property)."""
+    return (
+        isinstance(data, dict)
+        and "format" not in data
+        and "mission" in data
+        and "property" not in data
+    )
+
+
+def run_record_schema() -> dict[str, Any]:
+    """The JSON Schema of a run record, built from the trace schema's definitions."""
+    schema = trace_schema()
+    return {
+        "$schema": schema["$schema"],
+        "type": "object",
+        "required": ["mission", "agents", "horizon", "steps", "outcome"],
+        "properties": {
+            "mission": {"type": "string"},
+            "agents": schema["properties"]["agents"],
+            "horizon": schema["properties"]["horizon"],
+            "steps": schema["properties"]["steps"],
+            "outcome": schema["properties"]["outcome"],
+        },
+        "additionalProperties": False,
+        "$defs": schema["$defs"],
+    }
+
+
+def parse_run_record(data: Any, path: str = "<run>") -> RunRecord:
+    """Check ``data`` against the run record schema and decode it (as :func:`parse_trace`).
+
+    Raises
+    ------
+    syncguard.model.TraceError
+        Every schema problem located by its JSON path, or what the schema cannot say.
+    """
+    check_schema(path, data, run_record_schema())
+    assert isinstance(data, dict)  # the schema says object
+    _check_text(path, data)
+    agents = tuple(data["agents"])
+    decode = _Decoder(path, agents)
+    return RunRecord(
+        mission=data["mission"],
+        agents=agents,
+        horizon=data["horizon"],
+        records=decode.records(data["steps"]),
+        outcome=decode.outcome(data["outcome"]),
+    )
+
+
+def load_trace_or_run(path: str | Path) -> Trace | RunRecord:
+    """Read a trace, or a run record of ``simulate --out``, and decode it.
+
+    Raises
+    ------
+    syncguard.model.TraceError
+        As :func:`load_trace`.
+    """
+    name = os.fspath(path)
+    data = read_json(name)
+    return parse_run_record(data, name) if is_run_record(data) else parse_trace(data, name)
+
+
 def load_trace(path: str | Path) -> Trace:
     """Read, parse and schema-check a trace file: the one reader of ``syncguard-trace/1``.
 
@@ -511,18 +576,22 @@ def load_trace(path: str | Path) -> Trace:
 __all__ = [
     "FORMAT",
     "MAX_TRACE_BYTES",
+    "RunRecord",
     "Trace",
     "TracePlanner",
     "TraceScenario",
     "TraceTool",
     "build_trace",
     "check_schema",
-    "check_steps",
     "event_data",
+    "is_run_record",
     "load_trace",
+    "load_trace_or_run",
+    "parse_run_record",
     "parse_trace",
     "read_json",
     "records_from_data",
+    "run_record_schema",
     "spec_data",
     "spec_from_data",
     "trace_schema",

@@ -9,11 +9,11 @@ its DOT source; the file is written by :func:`syncguard.views.dot.write_graph`.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
-from syncguard.model import TraceError
-from syncguard.verifier.trace import check_steps
-from syncguard.views.dot import RenderError, attr_list, check_target, html_text, write_graph
+from syncguard.executor import StepRecord
+from syncguard.model import AgentPlan, JointPlan
+from syncguard.verifier.trace import RunRecord, Trace
+from syncguard.views.dot import attr_list, check_target, html_text, write_graph
 
 PASTELS = (
     "#cfe2f3",
@@ -67,65 +67,40 @@ class PlanVersions:
     aborts: tuple[tuple[int, str], ...] = field(default=())
 
 
-def _plan_key(plan: Any) -> str:
+def _plan_key(plan: object) -> str:
     return repr(plan)
 
 
-def plan_versions(trace: dict[str, Any]) -> PlanVersions:
-    """Work out the plan versions of a trace or run record (see :func:`render_plan_versions`).
-
-    Raises
-    ------
-    RenderError
-        The data has no ``steps``, or they are not step records of the trace schema.
-    """
-    steps = _step_records(trace)
-    agents = tuple(trace.get("agents") or steps[0]["realized"].keys())
-    violation = trace.get("violation") or {}
-    v_step = violation.get("step")
-    v_agent = violation.get("agent")
+def plan_versions(source: Trace | RunRecord) -> PlanVersions:
+    """Work out the plan versions of a trace or run record (see :func:`render_plan_versions`)."""
+    agents = source.agents
+    violation = source.violation if isinstance(source, Trace) else None
+    v_step = None if violation is None else violation.step
+    v_agent = None if violation is None else violation.agent
     walk = _Walk(agents, v_step, v_agent)
-    for rec in steps:
-        walk.add(_Step.of(rec))
-    outcome = trace.get("outcome") or {}
-    aborts = tuple((int(a["step"]), str(a["agent"])) for a in outcome.get("aborts") or ())
+    for rec in source.records:
+        walk.add(_Step.of(agents, rec))
     return PlanVersions(
         agents=agents,
-        steps=tuple(int(r["step"]) for r in steps),
+        steps=tuple(r.step for r in source.records),
         planner=tuple(walk.planner),
         lanes={a: tuple(c) for a, c in walk.lanes.items()},
         deliveries=tuple(walk.deliveries),
-        violation_step=None if v_step is None else int(v_step),
+        violation_step=v_step,
         violation_agent=v_agent,
-        violation_text=str(violation.get("what") or ""),
-        title=_title(trace),
-        aborts=aborts,
+        violation_text="" if violation is None else violation.what,
+        title=_title(source),
+        aborts=tuple((a.step, str(a.agent)) for a in source.outcome.aborts),
     )
 
 
-def _step_records(trace: dict[str, Any]) -> list[dict[str, Any]]:
-    """The trace's ``steps``, checked against the trace schema."""
-    steps = trace.get("steps")
-    if not isinstance(steps, list) or not steps:
-        raise RenderError("not a trace or run record: no steps")
-    try:
-        check_steps(steps)
-    except TraceError as exc:
-        first = exc.messages[0].removeprefix("steps: ")
-        raise RenderError(f"not a trace or run record: bad step record ({first})") from None
-    return steps
-
-
-def _title(trace: dict[str, Any]) -> str:
+def _title(source: Trace | RunRecord) -> str:
     """The mission's name, and the property a counterexample trace is of."""
-    scenario = trace.get("scenario") or {}
-    name = scenario.get("name") or trace.get("mission") or ""
-    prop = trace.get("property") or {}
-    title = str(name)
-    if prop:
-        subject = f" {prop['agent']}" if prop.get("agent") else ""
-        title += f" · property {prop.get('name')}{subject}"
-    return title
+    if isinstance(source, RunRecord):
+        return source.mission
+    spec = source.spec
+    subject = f" {spec.agent}" if spec.agent else ""
+    return f"{source.scenario.name} · property {spec.name}{subject}"
 
 
 @dataclass(frozen=True)
@@ -133,31 +108,32 @@ class _Step:
     """What :class:`_Walk` reads of one step record."""
 
     k: int
-    plan: Any
+    plan: JointPlan | None
     start: int | None
     called: bool
     found: bool
     delivered: set[str]
-    recoveries: dict[str, dict[str, Any]]
+    recoveries: dict[str, int]
+    """``n*`` of each agent that recovers at this step."""
     disturbed: set[str]
-    eigen: dict[str, Any]
-    realized: dict[str, Any]
+    eigen: dict[str, AgentPlan | None]
+    realized: dict[str, str]
+    """Each agent's node."""
 
     @classmethod
-    def of(cls, rec: dict[str, Any]) -> _Step:
-        info = rec.get("planner") or {}
-        plan = rec.get("plan")
+    def of(cls, agents: tuple[str, ...], rec: StepRecord) -> _Step:
+        plan = rec.plan
         return cls(
-            k=int(rec["step"]),
+            k=rec.step,
             plan=plan,
-            start=plan.get("start") if isinstance(plan, dict) else None,
-            called=bool(info.get("called")),
-            found=bool(info.get("plan_found")),
-            delivered=set(info.get("delivered") or ()),
-            recoveries={r["agent"]: r for r in rec.get("recoveries") or ()},
-            disturbed={d["agent"] for d in rec.get("disturbances") or ()},
-            eigen=rec.get("eigen") or {},
-            realized=rec.get("realized") or {},
+            start=None if plan is None else plan.start,
+            called=rec.planner_called,
+            found=rec.plan_found,
+            delivered=set(rec.delivered),
+            recoveries={r.agent: r.n_star for r in rec.recoveries},
+            disturbed={d.event.agent for d in rec.disturbances},
+            eigen=dict(zip(agents, rec.eigen, strict=True)),
+            realized={a: x.node for a, x in zip(agents, rec.realized, strict=True)},
         )
 
 
@@ -165,7 +141,7 @@ class _Walk:
     """Goes through the steps in order, numbering the planner's plan versions and each agent's
     eigen plan versions, and noting the deliveries."""
 
-    def __init__(self, agents: tuple[str, ...], v_step: Any, v_agent: Any) -> None:
+    def __init__(self, agents: tuple[str, ...], v_step: int | None, v_agent: str | None) -> None:
         self.agents = agents
         self.v_step = v_step
         self.v_agent = v_agent
@@ -200,7 +176,7 @@ class _Walk:
             note="no plan" if step.called and not step.found else "",
         )
 
-    def _origin(self, step: _Step, a: str, eigen: Any) -> str:
+    def _origin(self, step: _Step, a: str, eigen: AgentPlan | None) -> str:
         """Why ``a`` holds a new eigen plan version at ``step`` (``""``: it does not)."""
         if a in step.delivered and step.plan is not None:
             return "delivered"
@@ -219,14 +195,12 @@ class _Walk:
             self._versions[a] += 1
             self._sources[a] = self._p_version if origin == "delivered" else None
         self._last_eigen[a] = _plan_key(eigen)
-        realized = step.realized.get(a) or {}
-        r = step.recoveries.get(a)
         return Cell(
             max(self._versions[a], 0),
             bool(origin),
-            node=realized.get("node"),
+            node=step.realized.get(a),
             origin=origin,
-            n_star=None if r is None else r.get("n_star"),
+            n_star=step.recoveries.get(a),
             plan_start=step.start if origin == "delivered" else None,
             source=self._sources[a],
             disturbed=a in step.disturbed,
@@ -260,7 +234,7 @@ def _tau(start: int | None) -> str:
     return "τ" if start is None else f"τ<SUP>{html_text(start)}</SUP>"
 
 
-def plan_versions_dot(trace: dict[str, Any]) -> str:
+def plan_versions_dot(trace: Trace | RunRecord) -> str:
     """The DOT source of :func:`render_plan_versions`."""
     pv = plan_versions(trace)
     rows = ["planner", *pv.agents]
@@ -406,7 +380,7 @@ def _delivery_edges(pv: PlanVersions, ids: dict[str, str]) -> list[str]:
     return lines
 
 
-def render_plan_versions(trace: dict[str, Any], out_path: str) -> list[str]:
+def render_plan_versions(trace: Trace | RunRecord, out_path: str) -> list[str]:
     """Draw the plan versions of a trace (or a ``simulate --out`` run record) over time.
 
     One row per agent and one for the planner, steps left to right. A planner cell shows the
@@ -419,7 +393,8 @@ def render_plan_versions(trace: dict[str, Any], out_path: str) -> list[str]:
     Parameters
     ----------
     trace
-        A ``syncguard-trace/1`` document or a run record (same ``steps``).
+        A trace or a run record, as :func:`~syncguard.verifier.trace.load_trace_or_run`
+        decodes them.
     out_path
         ``.svg``, ``.png`` or ``.dot``.
 
@@ -431,7 +406,7 @@ def render_plan_versions(trace: dict[str, Any], out_path: str) -> list[str]:
     Raises
     ------
     RenderError
-        Unknown suffix, missing directory, not a trace.
+        Unknown suffix, missing directory.
     GraphvizNotFound
         ``dot`` is missing; the ``.dot`` source was written next to ``out_path``.
     """

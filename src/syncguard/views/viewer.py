@@ -23,7 +23,7 @@ from typing import Any
 
 from syncguard.model import Mission
 from syncguard.model.sync import AtRegion, WithAgent
-from syncguard.verifier.trace import Trace
+from syncguard.verifier.trace import RunRecord, Trace
 from syncguard.verifier.verdict import Violation
 
 ASSETS = "views/viewer_assets"
@@ -32,28 +32,6 @@ _COORD_NAME = re.compile(r"^\s*(-?\d+(?:\.\d+)?)\s*,\s*(-?\d+(?:\.\d+)?)\s*$")
 
 def _asset(name: str) -> str:
     return resources.files("syncguard").joinpath(f"{ASSETS}/{name}").read_text("utf-8")
-
-
-def is_run_record(data: dict[str, Any]) -> bool:
-    """A ``simulate --out`` run record (mission, agents, steps, outcome; no property)."""
-    return "format" not in data and "mission" in data and "property" not in data
-
-
-def run_record_schema(trace_schema: dict[str, Any]) -> dict[str, Any]:
-    """The JSON Schema of a run record, built from the trace schema's step definition."""
-    return {
-        "$schema": trace_schema.get("$schema", "https://json-schema.org/draft/2020-12/schema"),
-        "type": "object",
-        "required": ["mission", "agents", "horizon", "steps", "outcome"],
-        "properties": {
-            "mission": {"type": "string"},
-            "agents": {"type": "array", "items": {"type": "string"}, "minItems": 1},
-            "horizon": {"type": "integer", "minimum": 0},
-            "steps": {"type": "array", "items": {"$ref": "#/$defs/step"}, "minItems": 1},
-            "outcome": {"type": "object"},
-        },
-        "$defs": trace_schema["$defs"],
-    }
 
 
 def _visited_nodes(steps: list[dict[str, Any]]) -> list[str]:
@@ -162,19 +140,18 @@ def _violation_text(violation: Violation) -> str:
 
 
 def view_data(
-    source_data: Trace | dict[str, Any],
+    source_data: Trace | RunRecord,
     mission: Mission | None,
     *,
     source: str,
     scenario_path: str | None,
     warnings: list[str] | None = None,
 ) -> dict[str, Any]:
-    """Everything the page shows, as JSON-ready data, for a trace of
-    :func:`~syncguard.verifier.trace.load_trace` or a (schema-checked) run record."""
+    """Everything the page shows, as JSON-ready data, for a trace or a run record of
+    :func:`~syncguard.verifier.trace.load_trace_or_run` (the page's script reads the step
+    records as the file holds them: :meth:`~syncguard.verifier.trace.Trace.to_data`)."""
     trace = source_data if isinstance(source_data, Trace) else None
-    data: Mapping[str, Any] = (
-        source_data.to_data() if isinstance(source_data, Trace) else source_data
-    )
+    data: Mapping[str, Any] = source_data.to_data()
     run = trace is None
     steps: list[dict[str, Any]] = data["steps"]
     agents: list[str] = list(data["agents"])
@@ -250,10 +227,8 @@ def render_html(view: dict[str, Any]) -> str:
 
 
 __all__ = [
-    "is_run_record",
     "map_data",
     "render_html",
-    "run_record_schema",
     "script_json",
     "view_data",
 ]
