@@ -219,7 +219,9 @@ class _Decoder:
     def per_agent(self, data: Mapping[str, Any], where: str) -> list[Any]:
         if set(data) != set(self.agents) or len(data) != len(self.agents):
             names = ", ".join(data) or "none"
-            raise self.fail(where, f"has agents {names}, not the trace's {', '.join(self.agents)}")
+            raise self.fail(
+                where, f"has agents {names}; the file's agents are {', '.join(self.agents)}"
+            )
         return [data[a] for a in self.agents]
 
     def plan(self, data: Any, where: str) -> AgentPlan | None:
