@@ -176,12 +176,11 @@ def to_joint(states: tuple[AgentState, ...]) -> Joint:
     return tuple((s.node, s.energy) for s in states)
 
 
-def brute_force(problem: PlanningProblem) -> Answer:
-    """Exhaustive optimum of ``problem`` (both objectives at once)."""
-    mission = problem.mission
-    model = Model(mission)
-    k, horizon = problem.step, mission.horizon
-    names = [a.name for a in mission.agents]
+def _fixed_and_sync(
+    problem: PlanningProblem,
+) -> tuple[dict[int, list[tuple[int, Local]]], dict[int, list[int]]]:
+    """Φ as ``step -> [(agent index, state)]`` and Ψ as ``step -> [agent index]``."""
+    names = [a.name for a in problem.mission.agents]
     frozen: dict[int, list[tuple[int, Local]]] = {}
     for phi in problem.frozen:
         i = names.index(phi.agent)
@@ -190,6 +189,15 @@ def brute_force(problem: PlanningProblem) -> Answer:
     psi: dict[int, list[int]] = {}
     for req in problem.sync:
         psi.setdefault(req.step, []).append(names.index(req.agent))
+    return frozen, psi
+
+
+def brute_force(problem: PlanningProblem) -> Answer:
+    """Exhaustive optimum of ``problem`` (both objectives at once)."""
+    mission = problem.mission
+    model = Model(mission)
+    k, horizon = problem.step, mission.horizon
+    frozen, psi = _fixed_and_sync(problem)
     bad_steps = [t for t in list(frozen) + list(psi) if not k <= t <= horizon]
     if bad_steps:
         return Answer(False, None, None, 0)
@@ -321,15 +329,7 @@ def all_plans(problem: PlanningProblem, limit: int = 20_000) -> list[list[Joint]
     mission = problem.mission
     model = Model(mission)
     k, horizon = problem.step, mission.horizon
-    names = [a.name for a in mission.agents]
-    frozen: dict[int, list[tuple[int, Local]]] = {}
-    for phi in problem.frozen:
-        i = names.index(phi.agent)
-        for j, s in enumerate(phi.states):
-            frozen.setdefault(phi.first + j, []).append((i, (s.node, s.energy)))
-    psi: dict[int, list[int]] = {}
-    for req in problem.sync:
-        psi.setdefault(req.step, []).append(names.index(req.agent))
+    frozen, psi = _fixed_and_sync(problem)
 
     def allowed(t: int, joint: Joint) -> bool:
         if any(joint[i] != s for i, s in frozen.get(t, ())):

@@ -140,11 +140,9 @@ def solve(
         return _solve_canonical(problem, unrolling, session, guards, clock, hint, seed, timeout_ms)
     best = hint
     if best is None:
-        answer = _check(session, guards, clock)
-        if answer == "unknown":
-            return Unknown(session.last_reason, clock.stats())
-        if answer == "unsat":
-            return _explain(problem, seed, timeout_ms, clock)
+        failed = _first_answer(problem, session, guards, clock, seed, timeout_ms)
+        if failed is not None:
+            return failed
         best = _decoded(problem, unrolling, session)
     best, value, optimal = _minimize(problem, unrolling, session, guards, clock, best)
     return Solution(best, problem.objective, value, optimal, clock.stats())
@@ -189,11 +187,9 @@ def _solve_canonical(
             low = lower
     best = hint
     if best is None:
-        answer = _check(session, guards, clock)
-        if answer == "unknown":
-            return Unknown(session.last_reason, clock.stats())
-        if answer == "unsat":
-            return _explain(problem, seed, timeout_ms, clock)
+        failed = _first_answer(problem, session, guards, clock, seed, timeout_ms)
+        if failed is not None:
+            return failed
         models.take()
         best = models.plan()
     best, value, optimal = _minimize(
@@ -547,6 +543,24 @@ def _minimize(
         else:
             return best, high, False
     return best, high, True
+
+
+def _first_answer(
+    problem: PlanningProblem,
+    session: Z3Session,
+    guards: tuple[str, ...],
+    clock: _Clock,
+    seed: int,
+    timeout_ms: int | None,
+) -> Infeasible | Unknown | None:
+    """The first check, with no objective bound: ``None`` when a plan exists (the session
+    holds its model), else why there is none."""
+    answer = _check(session, guards, clock)
+    if answer == "unknown":
+        return Unknown(session.last_reason, clock.stats())
+    if answer == "unsat":
+        return _explain(problem, seed, timeout_ms, clock)
+    return None
 
 
 def _usable_hint(problem: PlanningProblem) -> JointPlan | None:
