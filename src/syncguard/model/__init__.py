@@ -31,6 +31,7 @@ from syncguard.model.recovery import (
     reach_n,
     recover,
     recoverable_within,
+    shortest_recoveries,
 )
 from syncguard.model.state import AgentPlan, AgentState, JointPlan, JointState
 from syncguard.model.sync import AtRegion, SyncClause, SyncRule, WithAgent
@@ -96,6 +97,7 @@ __all__ = [
     "reach_n",
     "recover",
     "recoverable_within",
+    "shortest_recoveries",
     "successor",
     "sync_steps",
     "validate_joint_plan",

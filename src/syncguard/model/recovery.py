@@ -12,9 +12,11 @@ takes the one whose node sequence is lexicographically least in the graph's node
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 from syncguard.model.agents import Agent
+from syncguard.model.exceptions import BudgetExceeded
 from syncguard.model.graph import Graph
 from syncguard.model.state import AgentPlan, AgentState
 from syncguard.model.transitions import next_nodes, own_successors
@@ -152,6 +154,90 @@ def recover(
         else:  # pragma: no cover - the forward search said a path exists
             raise AssertionError("recovery path reconstruction failed")
     return Recovery(agent.name, step, n_star, tuple(path))
+
+
+def _useful_successors(
+    agent: Agent, graph: Graph, state: AgentState, want: Thresholds
+) -> Iterator[AgentState]:
+    """Own successors of ``state`` (node order) that still meet the thresholds ``want``."""
+    for s in own_successors(agent, graph, state):
+        if s.node in want and _level(s) >= want[s.node]:
+            yield s
+
+
+def shortest_recoveries(
+    agent: Agent,
+    graph: Graph,
+    state: AgentState,
+    eigen: AgentPlan,
+    step: int,
+    *,
+    limit: int = 1000,
+) -> tuple[Recovery, ...] | None:
+    """Every shortest recovery path Algorithm 2 could pick, least first.
+
+    A path starts at ``state`` (at ``step``), takes ``n_star`` transitions of the agent's own
+    system ``S_i`` (``n_star`` as in :func:`least_recovery_steps`) and ends dominating
+    ``eigen.at(step + n_star)``. Only successors from which the rejoin is still reachable are
+    followed (the :func:`backward_thresholds` layers), so every branch explored yields a path.
+
+    Parameters
+    ----------
+    agent, graph
+        The agent and the graph; together they define ``S_i``.
+    state
+        The realized (disturbed) state at ``step``.
+    eigen
+        The agent's eigen plan to rejoin.
+    step
+        The absolute step of ``state``.
+    limit
+        The most paths returned; more than this is an error (see Raises).
+
+    Returns
+    -------
+    tuple of Recovery or None
+        ``None`` if the agent cannot recover (exactly when :func:`recover` gives ``None``).
+        Otherwise every distinct path (distinct state sequences), in lexicographic order of
+        ``(node index in graph order, energy)`` along the path; the first is :func:`recover`'s
+        answer. Within one step each successor has its own node, so this is the node order.
+
+    Raises
+    ------
+    BudgetExceeded
+        If there are more than ``limit`` shortest recovery paths.
+    ValueError
+        If ``limit < 1``.
+    """
+    if limit < 1:
+        raise ValueError("limit must be >= 1")
+    n_star = least_recovery_steps(agent, graph, state, eigen, step)
+    if n_star is None:
+        return None
+    layers = backward_thresholds(agent, graph, eigen.at(step + n_star), n_star)
+    found: list[Recovery] = []
+    path = [state]
+    # stack[j] yields the useful successors of path[j]; depth-first in node order.
+    stack = [_useful_successors(agent, graph, state, layers[n_star - 1])]
+    while stack:
+        nxt = next(stack[-1], None)
+        if nxt is None:
+            stack.pop()
+            path.pop()
+            continue
+        path.append(nxt)
+        remaining = n_star - (len(path) - 1)
+        if remaining > 0:
+            stack.append(_useful_successors(agent, graph, nxt, layers[remaining - 1]))
+            continue
+        if len(found) == limit:
+            raise BudgetExceeded(
+                f"more than {limit} shortest recovery paths for agent {agent.name!r} "
+                f"from {state} at step {step}"
+            )
+        found.append(Recovery(agent.name, step, n_star, tuple(path)))
+        path.pop()
+    return tuple(found)
 
 
 def recoverable_within(
