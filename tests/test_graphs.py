@@ -97,14 +97,14 @@ def test_every_case_study_trace_renders(trace_path: Path, tmp_path: Path) -> Non
 
 def test_plan_versions_of_the_fig2_sync_trace() -> None:
     """Hand-checked against the trace: A2 is pushed at step 2 and recovers (n* = 4); A1 and
-    A2 sync at depots at steps 4 (both), 5 (A1), 6 (A2) and 7 (both); G syncs every step."""
+    A2 sync at depots at steps 4 (both), 5 (A1), 6 and 7 (A2); G syncs every step."""
     pv = plan_versions(load_trace(FIG2_SYNC))
     assert pv.agents == ("G", "A1", "A2")
     assert pv.steps == tuple(range(9))
     assert all(c.new for c in pv.planner)
     assert [c.plan_start for c in pv.planner] == list(range(9))
     new = {a: [k for k, c in enumerate(pv.lanes[a]) if c.new] for a in pv.agents}
-    assert new == {"G": list(range(9)), "A1": [0, 4, 5, 7], "A2": [0, 2, 4, 6, 7]}
+    assert new == {"G": list(range(9)), "A1": [0, 4, 5], "A2": [0, 2, 4, 6, 7]}
     assert [c.version for c in pv.lanes["A2"]] == [0, 0, 1, 1, 2, 2, 3, 4, 4]
     a2 = pv.lanes["A2"][2]
     assert (a2.origin, a2.n_star, a2.node, a2.violation, a2.source) == (
@@ -122,7 +122,6 @@ def test_plan_versions_of_the_fig2_sync_trace() -> None:
         (4, "A2"),
         (5, "A1"),
         (6, "A2"),
-        (7, "A1"),
         (7, "A2"),
     }
     assert (pv.violation_step, pv.violation_agent) == (2, "A2")

@@ -40,7 +40,6 @@ SPACES = re.compile(r"(?<=\S) {2,}")
 IGNORED = {
     ".git",
     ".venv",
-    ".venv-z3-oldest",
     ".mypy_cache",
     ".ruff_cache",
     ".pytest_cache",
@@ -112,7 +111,11 @@ def matches(expected: str, actual: str) -> bool:
 def copy(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A copy of the repository whose ``.venv`` is the environment running the tests."""
     target = tmp_path_factory.mktemp("readme") / "syncguard"
-    shutil.copytree(ROOT, target, ignore=lambda _d, names: [n for n in names if n in IGNORED])
+    shutil.copytree(
+        ROOT,
+        target,  # and the per-release environments of .ci/run (.venv-z3-*)
+        ignore=lambda _d, names: [n for n in names if n in IGNORED or n.startswith(".venv-")],
+    )
     for generated in ("syncguard-traces", "run.json", "view.html"):
         path = target / generated
         if path.is_dir():

@@ -62,9 +62,9 @@ check:                           # what the verifier finds (case_studies/README.
   - {property: plan, expect: holds}
   - {property: theorem1, expect: holds}
   - {property: theorem1, assume: none, expect: holds}
-  - {property: sync, agent: A2, expect: holds}
+  - {property: sync, agent: A2, expect: violated}   # a push *ahead* onto D1 at step 1: early sync
   - {property: sync, agent: A2, assume: none, expect: violated}   # pushed back at step 1 or 2
-  - {property: sync, agent: A1, expect: violated}   # a push *ahead* onto D3 at step 3: early sync
+  - {property: sync, agent: A1, expect: holds}   # pushed ahead onto D3, it keeps its plan's tail
   - {property: satisfaction, agent: A1, expect: vacuous}   # no site before A1's k* = 4
   - {property: satisfaction, agent: A1, from: 4, expect: violated}   # a push before `from`
   - {property: theorem2, expect: vacuous}   # no agent visits a site before its next sync

@@ -100,7 +100,7 @@ def _options(prop: str | None, agent: str | None, timeout: float | None) -> None
 
 
 def _jobs(
-    index: int, path: str, sc: Scenario, prop: str | None, agent: str | None
+    index: int, path: str, sc: Scenario, prop: str | None, agent: str | None, plans: Plans | None
 ) -> tuple[list[Job], list[Problem]]:
     if prop is not None:
         assert is_property_name(prop), prop  # _options checked it
@@ -108,12 +108,20 @@ def _jobs(
         if agent is not None and agent not in names:
             message = f"unknown agent {agent!r} (agents: {', '.join(names)})"
             return [], [Problem(path, 0, 0, "--agent", message)]
-        spec = PropertySpec(name=prop, agent=agent, until_sync=prop == "recoverability")
+        spec = PropertySpec(
+            name=prop,
+            agent=agent,
+            until_sync=prop == "recoverability",
+            plans="own" if plans is None else plans.value,
+        )
         return [Job(index, 0, CheckEntry(spec))], []
     if not sc.checks:
         message = "no check: entries to verify (add some, or give --property)"
         return [], [Problem(path, 0, 0, "check", message)]
-    jobs = [Job(index, i, entry) for i, entry in enumerate(sc.checks)]
+    entries = list(sc.checks)
+    if plans is not None:  # every entry under the quantifier given (its expect unchanged)
+        entries = [replace(e, spec=replace(e.spec, plans=plans.value)) for e in entries]
+    jobs = [Job(index, i, entry) for i, entry in enumerate(entries)]
     return jobs, []
 
 
@@ -121,6 +129,7 @@ EXAMPLES = """\b
 Examples:
   syncguard verify scenario.yaml
   syncguard verify *.yaml --property sync --agent A1
+  syncguard verify scenario.yaml --plans every-optimal
   syncguard verify *.yaml --format junit > junit.xml
 """
 
@@ -145,6 +154,26 @@ AgentOpt = Annotated[
         metavar="AGENT",
         help="The agent of --property: needed by sync and satisfaction; restricts "
         "recoverability to this agent.",
+        show_default=False,
+    ),
+]
+
+
+class Plans(StrEnum):
+    """The quantifiers ``--plans`` takes (the ones the explicit engine decides)."""
+
+    own = "own"
+    every_optimal = "every-optimal"
+
+
+PlansOpt = Annotated[
+    Plans | None,
+    typer.Option(
+        "--plans",
+        metavar="PLANS",
+        help="Check under this plan quantifier instead of each check entry's plans: own "
+        "(syncguard's canonical planner) or every-optimal (every optimal plan at every "
+        "planning call and every shortest recovery path).",
         show_default=False,
     ),
 ]
@@ -175,6 +204,7 @@ def verify(
     files: FilesArg,
     prop: PropertyOpt = None,
     agent: AgentOpt = None,
+    plans: PlansOpt = None,
     fmt: FormatOpt = Format.text,
     out_dir: OutDirOpt = "syncguard-traces",
     timeout: TimeoutOpt = None,
@@ -190,7 +220,7 @@ def verify(
     """
     _options(prop, agent, timeout)
     err = output.stderr()
-    inputs = [_load(err, i, path, prop, agent) for i, path in enumerate(files)]
+    inputs = [_load(err, i, path, prop, agent, plans) for i, path in enumerate(files)]
     results = _check_all(files, inputs, timeout, Path(out_dir))
     file_results = [
         f.file_result(path, checks) for path, f, checks in zip(files, inputs, results, strict=True)
@@ -219,7 +249,9 @@ class _Input:
         )
 
 
-def _load(err: Console, index: int, path: str, prop: str | None, agent: str | None) -> _Input:
+def _load(
+    err: Console, index: int, path: str, prop: str | None, agent: str | None, plans: Plans | None
+) -> _Input:
     """Load file ``index`` and list its jobs; print its problems on ``err``."""
     scenario: Scenario | None
     jobs: list[Job]
@@ -228,7 +260,7 @@ def _load(err: Console, index: int, path: str, prop: str | None, agent: str | No
     except ScenarioError as exc:
         scenario, jobs, problems = None, [], list(exc.problems)
     else:
-        jobs, problems = _jobs(index, path, scenario, prop, agent)
+        jobs, problems = _jobs(index, path, scenario, prop, agent, plans)
     for problem in problems:
         err.print(output.problem_line(problem))
     return _Input(scenario, problems, jobs)

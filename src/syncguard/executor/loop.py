@@ -10,6 +10,7 @@ fails its checks (:class:`PlanError`).
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
@@ -23,10 +24,12 @@ from syncguard.executor.records import (
     Upload,
 )
 from syncguard.model import (
+    Agent,
     AgentPlan,
     AgentState,
     DisturbanceError,
     DisturbanceEvent,
+    Graph,
     JointPlan,
     JointState,
     Mission,
@@ -41,9 +44,14 @@ from syncguard.model import (
     envelope_events,
     next_nodes,
     recover,
+    shortest_recoveries,
     successor,
     validate_joint_plan,
 )
+
+RecoveryPaths = Callable[[Agent, Graph, AgentState, AgentPlan, int], tuple[Recovery, ...] | None]
+"""Every shortest recovery path of an agent (Algorithm 2's choices, for :meth:`Executor.branches`;
+the first is the one :meth:`Executor.step` takes); ``None`` when it cannot recover."""
 
 Visit = tuple[int, str, str]
 """``(step, agent, site)``: the agent's realized node satisfied the (active) site at step."""
@@ -88,17 +96,41 @@ class Executor:
     mission
         The mission to run.
     planner
-        Any object with ``plan(PlanRequest) -> PlanResponse``.
+        Any object with ``plan(PlanRequest) -> PlanResponse`` (and, for :meth:`branches`,
+        ``answers(PlanRequest) -> tuple[PlanResponse, ...]``: a :class:`ChoicePlanner`).
+    recovery_paths
+        Algorithm 2's choices for :meth:`branches` (default: every shortest recovery path).
     """
 
-    def __init__(self, mission: Mission, planner: Planner) -> None:
+    def __init__(
+        self,
+        mission: Mission,
+        planner: Planner,
+        *,
+        recovery_paths: RecoveryPaths = shortest_recoveries,
+    ) -> None:
         self.mission = mission
         self.planner = planner
+        self.recovery_paths = recovery_paths
         self._names = mission.agent_names
 
     # -- protocol ---------------------------------------------------------------------------
     def init(self) -> ExecState:
         """Step 0: everyone in sync, the planner plans from the start state, all receive it."""
+        return self._init(every=False)[0]
+
+    def init_branches(self) -> tuple[ExecState, ...]:
+        """Every state step 0 can end in: one per optimal answer of the planner to τ^0
+        (``planner.answers``), the first being :meth:`init`'s.
+
+        Raises
+        ------
+        BudgetExceeded, TypeError
+            As :meth:`branches`.
+        """
+        return tuple(self._init(every=True))
+
+    def _init(self, *, every: bool) -> list[ExecState]:
         m = self.mission
         start = m.initial_state()
         visits = self._visits(0, start, frozenset())
@@ -109,7 +141,23 @@ class Executor:
         confirmed = frozenset(s for u in uploads for s in u.sites)
         working = tuple(s for s in m.sites_at(0) if s.id not in confirmed)
         request = PlanRequest(m, 0, start, frozenset(everyone), {}, None, working)
-        response = self._call_planner(request)
+        responses = self._answers(request) if every else (self._call_planner(request),)
+        return [
+            self._initial_state(start, visits, uploads, confirmed, working, response)
+            for response in responses
+        ]
+
+    def _initial_state(
+        self,
+        start: JointState,
+        visits: tuple[Visit, ...],
+        uploads: tuple[Upload, ...],
+        confirmed: frozenset[str],
+        working: tuple[TaskSite, ...],
+        response: PlanResponse,
+    ) -> ExecState:
+        m = self.mission
+        everyone = self._names
         none: tuple[AgentPlan | None, ...] = tuple(None for _ in everyone)
         aborts: tuple[Abort, ...]
         if response.plan is None:
@@ -169,16 +217,57 @@ class Executor:
         PlanError
             The planner returned a plan that is not valid for the request.
         """
+        return self._step(state, events, every=False)[0]
+
+    def branches(
+        self, state: ExecState, events: Iterable[DisturbanceEvent] = ()
+    ) -> tuple[ExecState, ...]:
+        """Every state step ``state.step + 1`` can end in with ``events``, one per choice the
+        paper leaves open: every shortest recovery path of every agent that recovers
+        (Algorithm 2, :func:`~syncguard.model.shortest_recoveries`) and every optimal answer
+        of the planner (``planner.answers``, a :class:`ChoicePlanner`). The first is
+        :meth:`step`'s (the tie-broken recovery and the planner's own plan).
+
+        Raises
+        ------
+        DisturbanceError, TransitionError, PlanError
+            As :meth:`step`.
+        BudgetExceeded
+            When a choice has too many options to list.
+        TypeError
+            When the planner cannot list its answers.
+        """
+        return tuple(self._step(state, events, every=True))
+
+    def _step(
+        self, state: ExecState, events: Iterable[DisturbanceEvent], *, every: bool
+    ) -> list[ExecState]:
+        ex = self._execute(state, events)
+        # 2. Recover (Alg. 2, at the agent, on its own transition system).
+        out: list[ExecState] = []
+        options = self._recovery_options(state, ex) if every else [self._recover(state, ex)]
+        for eigen_plans, recoveries, unrecoverable in options:
+            out.extend(
+                self._after_recovery(state, ex, eigen_plans, recoveries, unrecoverable, every)
+            )
+        return out
+
+    def _after_recovery(
+        self,
+        state: ExecState,
+        ex: _Executed,
+        eigen_after: list[AgentPlan | None],
+        recoveries: tuple[Recovery, ...],
+        unrecoverable: tuple[str, ...],
+        every: bool,
+    ) -> list[ExecState]:
+        """Sub-steps 3–6 after one choice of recoveries: one state per planner answer."""
         m = self.mission
         k = state.step + 1
-        ex = self._execute(state, events)
         joint = ex.joint
-        lost = ex.lost
-        newly_lost = ex.newly_lost
-        aborts = list(state.aborts)
-
-        # 2. Recover (Alg. 2, at the agent, on its own transition system).
-        eigen_plans, recoveries, unrecoverable = self._recover(state, ex)
+        lost = set(ex.lost)
+        newly_lost = list(ex.newly_lost)
+        eigen_plans = list(eigen_after)
 
         # 3. Sync on the realized joint state; uploads.
         synced = tuple(a for a in self._names if a not in lost and m.in_sync(a, joint))
@@ -204,8 +293,7 @@ class Executor:
 
         # 5. Plan.
         waiting = [a for a in unrecoverable if a in synced]
-        plan = state.plan
-        response = PlanResponse(None)
+        responses: tuple[PlanResponse, ...] = (PlanResponse(None),)
         called = k % m.planner.replan_every == 0 or bool(waiting)
         if called:
             estimate = tuple(
@@ -213,62 +301,70 @@ class Executor:
                 for i, a in enumerate(self._names)
             )
             belief_map = {a: b for a, b in zip(self._names, beliefs, strict=True) if b is not None}
-            request = PlanRequest(m, k, estimate, frozenset(synced), belief_map, plan, working)
-            response = self._call_planner(request)
+            request = PlanRequest(
+                m, k, estimate, frozenset(synced), belief_map, state.plan, working
+            )
+            responses = self._answers(request) if every else (self._call_planner(request),)
+
+        out = []
+        for response in responses:
+            # 6. Deliver to the agents in sync.
+            lost_now = set(lost)
+            lost_here = list(newly_lost)
+            eigen_now = list(eigen_plans)
+            beliefs_now = list(beliefs)
+            plan = state.plan if response.plan is None else response.plan
+            delivered: tuple[str, ...] = ()
             if response.plan is not None:
-                plan = response.plan
-
-        # 6. Deliver to the agents in sync.
-        delivered: tuple[str, ...] = ()
-        if response.plan is not None:
-            delivered = synced
-            for a in synced:
-                i = m.index(a)
-                eigen_plans[i] = beliefs[i] = response.plan.project(a)
-        else:
-            for a in waiting:
-                lost.add(a)
-                newly_lost.append(
-                    Abort(k, a, f"unrecoverable disturbance and no new plan at step {k}")
+                delivered = synced
+                for a in synced:
+                    i = m.index(a)
+                    eigen_now[i] = beliefs_now[i] = response.plan.project(a)
+            else:
+                for a in waiting:
+                    lost_now.add(a)
+                    lost_here.append(
+                        Abort(k, a, f"unrecoverable disturbance and no new plan at step {k}")
+                    )
+            record = StepRecord(
+                step=k,
+                realized=joint,
+                intended=ex.intended,
+                disturbances=ex.applied,
+                recoveries=recoveries,
+                unrecoverable=unrecoverable,
+                lost=tuple(lost_here),
+                synced=synced,
+                uploads=tuple(uploads),
+                satisfied=self._first_satisfied(visits, state.visits, k),
+                confirmed=tuple(sorted(confirmed)),
+                working_set=tuple(s.id for s in working),
+                planner_called=called,
+                plan_found=response.plan is not None,
+                explanation=response.explanation,
+                delivered=delivered,
+                plan=plan,
+                eigen=tuple(eigen_now),
+                beliefs=tuple(beliefs_now),
+            )
+            out.append(
+                ExecState(
+                    step=k,
+                    realized=(*state.realized, joint),
+                    eigen=tuple(eigen_now),
+                    beliefs=tuple(beliefs_now),
+                    plan=plan,
+                    lost=frozenset(lost_now),
+                    last_sync=tuple(last_sync),
+                    visits=visits,
+                    confirmed=frozenset(confirmed),
+                    events=tuple(ex.events),
+                    aborts=(*state.aborts, *lost_here),
+                    records=(*state.records, record),
+                    finished=k == m.horizon,
                 )
-
-        aborts.extend(newly_lost)
-        record = StepRecord(
-            step=k,
-            realized=joint,
-            intended=ex.intended,
-            disturbances=ex.applied,
-            recoveries=recoveries,
-            unrecoverable=unrecoverable,
-            lost=tuple(newly_lost),
-            synced=synced,
-            uploads=tuple(uploads),
-            satisfied=self._first_satisfied(visits, state.visits, k),
-            confirmed=tuple(sorted(confirmed)),
-            working_set=tuple(s.id for s in working),
-            planner_called=called,
-            plan_found=response.plan is not None,
-            explanation=response.explanation,
-            delivered=delivered,
-            plan=plan,
-            eigen=tuple(eigen_plans),
-            beliefs=tuple(beliefs),
-        )
-        return ExecState(
-            step=k,
-            realized=(*state.realized, joint),
-            eigen=tuple(eigen_plans),
-            beliefs=tuple(beliefs),
-            plan=plan,
-            lost=frozenset(lost),
-            last_sync=tuple(last_sync),
-            visits=visits,
-            confirmed=frozenset(confirmed),
-            events=tuple(ex.events),
-            aborts=tuple(aborts),
-            records=(*state.records, record),
-            finished=k == m.horizon,
-        )
+            )
+        return out
 
     def finish(
         self,
@@ -324,6 +420,46 @@ class Executor:
                 recoveries.append(rec)
                 eigen_plans[i] = plan_i.splice(rec.path, k)
         return eigen_plans, tuple(recoveries), tuple(unrecoverable)
+
+    def _recovery_options(
+        self, state: ExecState, ex: _Executed
+    ) -> list[tuple[list[AgentPlan | None], tuple[Recovery, ...], tuple[str, ...]]]:
+        """Sub-step 2 with every choice: one entry per combination of shortest recovery paths
+        (agents in scenario order, each agent's paths in :func:`shortest_recoveries`' order, so
+        the first combination is :meth:`_recover`'s)."""
+        m = self.mission
+        k = state.step + 1
+        per_agent: list[tuple[int, tuple[Recovery, ...]]] = []
+        unrecoverable: list[str] = []
+        for i, agent in enumerate(m.agents):
+            plan_i = state.eigen[i]
+            if agent.name in ex.lost or plan_i is None:
+                continue
+            if not deviates(ex.joint[i], plan_i.at(k)):
+                continue
+            paths = self.recovery_paths(agent, m.graph, ex.joint[i], plan_i, k)
+            if paths is None:
+                unrecoverable.append(agent.name)
+            else:
+                per_agent.append((i, paths))
+        out = []
+        for combo in itertools.product(*(paths for _, paths in per_agent)):
+            eigen_plans = list(state.eigen)
+            for (i, _), rec in zip(per_agent, combo, strict=True):
+                plan_i = eigen_plans[i]
+                assert plan_i is not None
+                eigen_plans[i] = plan_i.splice(rec.path, k)
+            out.append((eigen_plans, tuple(combo), tuple(unrecoverable)))
+        return out
+
+    def _answers(self, request: PlanRequest) -> tuple[PlanResponse, ...]:
+        answers = getattr(self.planner, "answers", None)
+        if answers is None:
+            raise TypeError("the planner cannot list its answers (plans: every-optimal)")
+        responses: tuple[PlanResponse, ...] = answers(request)
+        for response in responses:
+            self._check_response(request, response)
+        return responses
 
     def check_events(self, state: ExecState, events: Iterable[DisturbanceEvent]) -> None:
         """Raise :class:`DisturbanceError` unless ``events`` can all happen at the next step
@@ -471,13 +607,16 @@ class Executor:
     # -- helpers ----------------------------------------------------------------------------
     def _call_planner(self, request: PlanRequest) -> PlanResponse:
         response = self.planner.plan(request)
+        self._check_response(request, response)
+        return response
+
+    def _check_response(self, request: PlanRequest, response: PlanResponse) -> None:
         if response.plan is not None:
             if response.plan.start != request.step:
                 raise PlanError(
                     f"the planner's plan starts at step {response.plan.start}, not {request.step}"
                 )
             validate_joint_plan(self.mission, response.plan, request.estimate)
-        return response
 
     def _believed(self, belief: AgentPlan | None, agent: str, k: int) -> AgentState:
         if belief is None or not belief.covers(k):

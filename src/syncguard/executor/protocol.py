@@ -16,4 +16,20 @@ class Planner(Protocol):
         ...
 
 
-__all__ = ["PlanRequest", "PlanResponse", "Planner"]
+class ChoicePlanner(Planner, Protocol):
+    """A planner that can also list every answer an optimal 𝒪 could give (the verifier's
+    ``plans: every-optimal``)."""
+
+    def answers(self, request: PlanRequest) -> tuple[PlanResponse, ...]:
+        """Every answer to ``request``: one response per optimal plan, the first being
+        :meth:`plan`'s; a single response without a plan when there is none.
+
+        Raises
+        ------
+        BudgetExceeded
+            When the answers are too many to list (or a budget ran out listing them).
+        """
+        ...
+
+
+__all__ = ["ChoicePlanner", "PlanRequest", "PlanResponse", "Planner"]

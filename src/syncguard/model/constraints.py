@@ -110,6 +110,13 @@ def makespan(problem: PlanningProblem, plan: JointPlan) -> int:
     return max(visits.values(), default=problem.step)
 
 
+def objective_value(problem: PlanningProblem, plan: JointPlan) -> int:
+    """The value of the problem's objective (``makespan`` or ``energy``) for ``plan``."""
+    if problem.objective == "makespan":
+        return makespan(problem, plan)
+    return energy_spent(problem.mission, plan)
+
+
 def energy_spent(mission: Mission, plan: JointPlan) -> int:
     """Total energy paid for moves and plain waits (recharge gains are not subtracted)."""
     total = 0

@@ -28,6 +28,23 @@ TAKES_NO_AGENT: tuple[PropertyName, ...] = ("plan", "theorem1", "theorem2")
 restrict the check to it)."""
 
 
+Quantifier = Literal["own", "every-optimal", "every-admissible"]
+"""Which plans a check speaks of (docs/design.md §5, "Plan quantifier"): ``own`` — the runs of
+syncguard's canonical planner; ``every-optimal`` — every answer an optimal 𝒪 could give at every
+planning call and every shortest recovery path Algorithm 2 could pick; ``every-admissible`` —
+every plan meeting the planning problem's constraints (needs a symbolic engine)."""
+
+QUANTIFIERS: tuple[Quantifier, ...] = get_args(Quantifier)
+
+IMPLEMENTED_QUANTIFIERS: tuple[Quantifier, ...] = ("own", "every-optimal")
+"""The quantifiers the explicit engine decides; ``every-admissible`` needs the symbolic one."""
+
+
+def is_quantifier(text: str) -> TypeGuard[Quantifier]:
+    """Whether ``text`` is one of :data:`QUANTIFIERS`."""
+    return text in QUANTIFIERS
+
+
 Status = Literal["holds", "violated", "vacuous", "unknown"]
 """The four verdict statuses of docs/design.md §5 (also a ``check:`` entry's ``expect``)."""
 
@@ -37,6 +54,12 @@ STATUSES: tuple[Status, ...] = get_args(Status)
 def is_status(text: str) -> TypeGuard[Status]:
     """Whether ``text`` is one of :data:`STATUSES` (an ``expect`` read from a file)."""
     return text in STATUSES
+
+
+UNIMPLEMENTED_QUANTIFIER = (
+    "plans: {plans} needs the symbolic engine, which this syncguard does not have yet "
+    "(use own or every-optimal)"
+)
 
 
 @dataclass(frozen=True)
@@ -49,6 +72,7 @@ class PropertySpec:
     assume: str | None = None  # "none" drops the hypothesis
     max_steps: int | None = None
     until_sync: bool = False
+    plans: Quantifier = "own"
 
     def problems(self) -> list[str]:
         """What is wrong with these parameters (empty: nothing), the same rules a scenario's
@@ -67,6 +91,8 @@ class PropertySpec:
             out.append(f"property {self.name} takes no max_steps or until_sync")
         if self.assume is not None and self.name in ("plan", "recoverability"):
             out.append(f"property {self.name} has no hypothesis to drop")
+        if self.plans not in IMPLEMENTED_QUANTIFIERS:
+            out.append(UNIMPLEMENTED_QUANTIFIER.format(plans=self.plans))
         return out
 
     @property
@@ -85,6 +111,8 @@ class PropertySpec:
             parts.append(f"max_steps={self.max_steps}")
         if self.until_sync:
             parts.append("until_sync")
+        if self.plans != "own":
+            parts.append(f"plans={self.plans}")
         return " ".join(parts)
 
     @property

@@ -7,18 +7,35 @@ once: the verifier's search asks the same question from many branches, and the c
 
 from __future__ import annotations
 
-from syncguard.model import Mission, PlanRequest, PlanResponse
+from dataclasses import replace
+
+from syncguard.model import (
+    AtRegion,
+    InternalError,
+    JointPlan,
+    Mission,
+    PlanRequest,
+    PlanResponse,
+    SyncClause,
+    WithAgent,
+)
 from syncguard.model.constraints import PlanningProblem
+from syncguard.model.exceptions import BudgetExceeded
 from syncguard.planner.algorithms import planning_problem
+from syncguard.planner.alternatives import OptimalPlans, TooManyPlans, optimal_plans
 from syncguard.planner.oracle import Infeasible, Result, Solution, Unknown, solve
 from syncguard.planner.planner import SyncPlanner, response_of
 
 _ANSWERS: dict[tuple[PlanningProblem, int, bool], Solution | Infeasible] = {}
 _ANSWERS_MAX = 50_000
 
+MAX_OPTIMAL_PLANS = 1000
+"""How many optimal plans one planning call may have under ``plans: every-optimal`` before the
+check gives up (unknown, with the reason): listing them is the cost of that quantifier."""
+
 
 def solve_once(
-    problem: PlanningProblem, *, seed: int, timeout_ms: int | None, canonical: bool = False
+    problem: PlanningProblem, *, seed: int, timeout_ms: int | None, canonical: bool = True
 ) -> Result:
     """𝒪's answer to ``problem``, solved once per process.
 
@@ -39,6 +56,49 @@ def solve_once(
     return result
 
 
+def free_tail_agents(mission: Mission) -> frozenset[str]:
+    """The agents whose part of a plan made at step ``k`` is read, after step ``k + 1``, only if
+    the planning call of step ``k + 1`` finds no plan (docs/semantics.md, "The plan quantifier").
+
+    Such an agent is always in sync (so it uploads and receives the new plan at ``k + 1``),
+    outside the disturbance envelope and without a recharge partner (so it never leaves its
+    plan), and no agent's sync rule names it (so Φ and Ψ of ``k + 1`` never read where it is);
+    and the planner is called at every step. The paper's UGV of Fig. 2, riding its road on a
+    permanent link, is one: its optimal routes after the next step are thousands of choices
+    that nothing reads unless a replan fails.
+    """
+    if mission.planner.replan_every != 1:
+        return frozenset()
+    env = mission.envelope
+    disturbed = set() if env is None else set(env.agents)
+    named = {
+        clause.agent
+        for name, rule in mission.sync.items()
+        for clause in rule
+        if isinstance(clause, WithAgent) and _reads_partner(mission, name, rule, clause.agent)
+    }
+    return frozenset(
+        a.name
+        for a in mission.agents
+        if mission.always_in_sync(a.name)
+        and a.name not in disturbed
+        and a.name not in named
+        and not a.recharge_partners
+    )
+
+
+def _reads_partner(mission: Mission, name: str, rule: tuple[SyncClause, ...], partner: str) -> bool:
+    """Whether ``name``'s sync rule can depend on where ``partner`` is: a ``with: partner``
+    clause is redundant where every node the two can share already syncs ``name`` by an
+    ``at:`` clause of the same rule (Fig. 2's UAVs meet their UGV only at depots)."""
+    shared = mission.agent(name).nodes & mission.agent(partner).nodes
+    covered: set[str] = set()
+    for clause in rule:
+        if isinstance(clause, AtRegion):
+            covered |= clause.nodes
+    return not shared <= covered
+
+
 class CachingPlanner:
     """A :class:`SyncPlanner` whose answers are cached by planning problem (and 𝒪's final
     answers by :func:`solve_once`)."""
@@ -46,12 +106,19 @@ class CachingPlanner:
     def __init__(self, mission: Mission, *, timeout_ms: int | None = None) -> None:
         self.inner = SyncPlanner(mission, timeout_ms=timeout_ms)
         self.cache: dict[object, PlanResponse] = {}
+        self.every: dict[PlanningProblem, tuple[PlanResponse, ...]] = {}
+        self.choice_points = 0  # planning problems with more than one optimal plan
+        self.free_tails: frozenset[str] = frozenset()
+        """Agents whose plan after the next step ``answers`` folds (:func:`free_tail_agents`;
+        empty: every optimal plan is its own answer)."""
+        self.folded: set[JointPlan] = set()
+        """The answers that stand for several optimal plans differing only in free tails."""
         self.hits = 0
         self.unknown = 0  # calls the solver could not answer
 
     @property
     def solver_calls(self) -> int:
-        return len(self.cache)
+        return len(self.cache.keys() | self.every.keys())
 
     def plan(self, request: PlanRequest) -> PlanResponse:
         problem = planning_problem(request)
@@ -67,5 +134,86 @@ class CachingPlanner:
         response = self.cache[problem] = response_of(problem, result)
         return response
 
+    def answers(self, request: PlanRequest) -> tuple[PlanResponse, ...]:
+        """Every optimal answer to ``request`` (``plans: every-optimal``): the canonical plan
+        first, then the other optimal plans in :func:`optimal_plans`' order; one response
+        without a plan when there is none.
 
-__all__ = ["CachingPlanner", "solve_once"]
+        Raises
+        ------
+        BudgetExceeded
+            More than :data:`MAX_OPTIMAL_PLANS` optimal plans, or the solver gave no answer
+            (a partial list would make a verdict about some of the choices only).
+        """
+        problem = planning_problem(request)
+        own = self.plan(request)
+        # the hint (the previous plan's tail) picks which optimal plan 𝒪 returns, not which
+        # plans are optimal: the list is kept without it, and the own answer put first
+        general = replace(problem, hint=None)
+        found = self.every.get(general)
+        if found is None:
+            found = self.every[general] = self._optimal(general, request.step)
+        else:
+            self.hits += 1
+        if own.plan is not None:
+            if own.plan not in (r.plan for r in found):
+                raise InternalError(
+                    f"𝒪's plan at step {request.step} is not among the optimal plans"
+                )
+            found = (own, *(r for r in found if r.plan != own.plan))
+        return self._fold(found, request.step) if self.free_tails else found
+
+    def _fold(self, answers: tuple[PlanResponse, ...], k: int) -> tuple[PlanResponse, ...]:
+        """The answers with the free agents' tails folded (:func:`optimal_plans` lists one plan
+        per class already; 𝒪's own plan, put first, may stand for another member of its
+        class, which is then dropped). Every answer is noted in :attr:`folded`: a class may
+        hold plans that differ after step ``k + 1``, read only if the next replan fails."""
+        names = self.inner.mission.agent_names
+        seen: set[object] = set()
+        out = []
+        for response in answers:
+            plan = response.plan
+            if plan is None:
+                return answers
+            key = tuple(
+                tuple(part.at(t) for t in range(k, min(k + 1, plan.end) + 1))
+                if name in self.free_tails
+                else part
+                for name, part in zip(names, plan.plans, strict=True)
+            )
+            if key in seen:
+                continue
+            seen.add(key)
+            self.folded.add(plan)
+            out.append(response)
+        return tuple(out)
+
+    def _optimal(self, problem: PlanningProblem, step: int) -> tuple[PlanResponse, ...]:
+        timeout = self.inner.timeout_ms
+        result = optimal_plans(
+            problem,
+            seed=self.inner.mission.planner.seed,
+            timeout_ms=timeout,
+            limit=MAX_OPTIMAL_PLANS,
+            fold=self.free_tails,
+        )
+        if isinstance(result, TooManyPlans):
+            raise BudgetExceeded(
+                f"more than {result.limit} optimal plans at the planning call of step "
+                f"{step}: too many choices to cover (plans: every-optimal)"
+            )
+        if isinstance(result, OptimalPlans):
+            responses = tuple(PlanResponse(plan) for plan in result.plans)
+            if len(responses) > 1:
+                self.choice_points += 1
+        elif isinstance(result, Unknown):
+            raise BudgetExceeded(
+                f"the solver gave no answer listing the optimal plans of step {step}: "
+                f"{result.reason}"
+            )
+        else:
+            responses = (response_of(problem, result),)
+        return responses
+
+
+__all__ = ["CachingPlanner", "free_tail_agents", "solve_once"]

@@ -15,8 +15,8 @@ from syncguard.model import InternalError, JointPlan, PlanError, next_nodes
 from syncguard.model.constraints import (
     PlanningProblem,
     check_solution,
-    energy_spent,
     makespan,
+    objective_value,
 )
 from syncguard.planner.explain import explanation
 
@@ -83,7 +83,7 @@ def solve(
     seed: int = 0,
     timeout_ms: int | None = None,
     site_chain: bool = False,
-    canonical: bool = False,
+    canonical: bool = True,
 ) -> Result:
     """Run 𝒪 on ``problem``.
 
@@ -108,10 +108,11 @@ def solve(
         Encode sites with "visited by step t" chains, or (default, measured faster in
         benchmarks/RESULTS.md) one flat clause per site and bound.
     canonical
-        Return the canonical plan. Not yet the default: it costs 1.5–1.8× on a first call
-        (benchmarks/RESULTS.md); ``False`` (default) returns an optimal plan, whichever z3
-        finds first, so which of several optimal plans comes back may depend on the z3
-        release (hence the pinned range in pyproject.toml).
+        Return the canonical plan (default: the plan, and every verdict built on it, is then the
+        same under every supported z3 release, seed and setting). ``False`` returns an optimal
+        plan, whichever z3 finds first — cheaper (the canonical plan costs 1.5–1.8× on a first
+        call, benchmarks/RESULTS.md) but which of several optimal plans comes back may depend on
+        the z3 release; only benchmarks and tests use it.
 
     Returns
     -------
@@ -490,9 +491,7 @@ def _proven_hint_makespan(
 
 
 def _objective_value(problem: PlanningProblem, plan: JointPlan) -> int:
-    if problem.objective == "makespan":
-        return makespan(problem, plan)
-    return energy_spent(problem.mission, plan)
+    return objective_value(problem, plan)
 
 
 def _minimize(

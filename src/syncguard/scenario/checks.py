@@ -12,7 +12,12 @@ from dataclasses import dataclass
 from typing import Any, TypeGuard
 
 from syncguard.model.exceptions import Problem
-from syncguard.model.properties import NEEDS_AGENT, TAKES_NO_AGENT
+from syncguard.model.properties import (
+    IMPLEMENTED_QUANTIFIERS,
+    NEEDS_AGENT,
+    TAKES_NO_AGENT,
+    UNIMPLEMENTED_QUANTIFIER,
+)
 from syncguard.scenario.suggest import Budget, Suggester
 from syncguard.scenario.yaml_nodes import LocatedDocument, Path, format_path
 
@@ -586,6 +591,13 @@ class SemanticChecker:
                 self.error(
                     (*path, "assume"), f"property {prop} has no hypothesis to drop", at_key=True
                 )
+            plans = entry.get("plans")
+            if (
+                isinstance(plans, str)
+                and plans not in IMPLEMENTED_QUANTIFIERS
+                and self.ok((*path, "plans"))
+            ):
+                self.error((*path, "plans"), UNIMPLEMENTED_QUANTIFIER.format(plans=plans))
             start = entry.get("from")
             if is_int(start) and self.horizon is not None and start > self.horizon:
                 self.error((*path, "from"), f"from {start} is outside 0..{self.horizon}")

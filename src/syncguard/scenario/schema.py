@@ -12,7 +12,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from syncguard.model.properties import PropertyName, Status
+from syncguard.model.properties import PropertyName, Quantifier, Status
 
 FORMAT = "syncguard/1"
 
@@ -191,6 +191,12 @@ class CheckEntrySpec(_Strict):
     )
     until_sync: bool = Field(
         False, description="recoverability: bound n by the steps to the agent's next sync."
+    )
+    plans: Quantifier = Field(
+        "own",
+        description="Which plans the check speaks of: own (syncguard's canonical planner), "
+        "every-optimal (every optimal plan at every planning call and every shortest recovery "
+        "path), every-admissible (every plan meeting the planning problem; not available yet).",
     )
     expect: Status | None = Field(None, description="Expected verdict (exit 1 if it differs).")
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 
 from syncguard.executor import ExecState, Executor
@@ -12,12 +12,12 @@ from syncguard.model.constraints import PlanningProblem
 from syncguard.model.exceptions import BudgetExceeded
 from syncguard.model.properties import PropertySpec
 from syncguard.planner import Infeasible, Solution
-from syncguard.planner.cache import CachingPlanner, solve_once
+from syncguard.planner.cache import CachingPlanner, free_tail_agents, solve_once
 from syncguard.scenario import Scenario
 from syncguard.verifier.properties import judge, planned_by
-from syncguard.verifier.recoverability import survey, undisturbed_run
+from syncguard.verifier.recoverability import survey, undisturbed_run, undisturbed_tree
 from syncguard.verifier.replay import replay
-from syncguard.verifier.search import SearchCounts, explore
+from syncguard.verifier.search import FoldedTailRead, SearchCounts, explore
 from syncguard.verifier.trace import TraceScenario, build_trace
 from syncguard.verifier.verdict import (
     CheckContext,
@@ -69,15 +69,20 @@ def check(
     ctx = CheckContext.of(scenario, spec, mission, expect=expect, location=where)
     timeout_ms = None if deadline is None else max(1, int((deadline - time.monotonic()) * 1000))
     planner = CachingPlanner(mission, timeout_ms=timeout_ms)
+    if spec.plans == "every-optimal":
+        planner.free_tails = free_tail_agents(mission)
     try:
-        if spec.name == "plan":
-            verdict = _check_plan(ctx, scenario, mission, planner)
-        elif spec.name == "recoverability":
-            verdict = _check_recoverability(ctx, scenario, mission, planner, deadline)
-        else:
-            verdict = _check_search(ctx, scenario, mission, planner, deadline, on_progress)
+        try:
+            verdict = _decide(ctx, scenario, mission, planner, deadline, on_progress)
+        except FoldedTailRead:
+            # a replan failed where a folded plan's free tails would be read: every optimal
+            # plan on its own, from the start
+            planner = CachingPlanner(mission, timeout_ms=timeout_ms)
+            verdict = _decide(ctx, scenario, mission, planner, deadline, on_progress)
     except BudgetExceeded as exc:
-        reason = f"{exc} after {budget_seconds} s"
+        # the time budget says how long it was; a count limit (plans: every-optimal) says itself
+        timed = budget_seconds is not None and str(exc) == "time budget exhausted"
+        reason = f"{exc} after {budget_seconds} s" if timed else str(exc)
         verdict = Verdict(ctx, "unknown", reason, Coverage("explicit", complete=False))
     if planner.unknown and verdict.status == "holds":
         reason = f"the solver gave no answer on {planner.unknown} planning call(s)"
@@ -85,12 +90,30 @@ def check(
     return replace(verdict, seconds=time.monotonic() - start)
 
 
+def _decide(
+    ctx: CheckContext,
+    scenario: Scenario,
+    mission: Mission,
+    planner: CachingPlanner,
+    deadline: float | None,
+    on_progress: Callable[[SearchCounts], None] | None,
+) -> Verdict:
+    spec = ctx.spec
+    if spec.name == "plan":
+        return _check_plan(ctx, scenario, mission, planner)
+    if spec.name == "recoverability":
+        return _check_recoverability(ctx, scenario, mission, planner, deadline)
+    return _check_search(ctx, scenario, mission, planner, deadline, on_progress)
+
+
 def _check_plan(
     ctx: CheckContext, scenario: Scenario, mission: Mission, planner: CachingPlanner
 ) -> Verdict:
     problem = PlanningProblem.initial(mission)
     result = solve_once(problem, seed=mission.planner.seed, timeout_ms=planner.inner.timeout_ms)
-    cov = Coverage("symbolic", complete=True, solver_calls=result.stats.solver_calls)
+    # one call of 𝒪, counted as the explicit checks count them (planning problems solved): how
+    # many queries z3 needed depends on the models it returns, so it is not part of the verdict
+    cov = Coverage("symbolic", complete=True, solver_calls=1)
     if isinstance(result, Solution):
         return Verdict(ctx, "holds", f"τ^0 exists: {result.objective} {result.value}", cov)
     if isinstance(result, Infeasible):
@@ -131,7 +154,8 @@ def _violated(
     return Verdict(ctx, "violated", violation.what, coverage, violation=violation, trace=trace)
 
 
-def _search_coverage(counts: SearchCounts, planner: CachingPlanner) -> Coverage:
+def _search_coverage(counts: SearchCounts, planner: CachingPlanner, spec: PropertySpec) -> Coverage:
+    every = spec.plans == "every-optimal"
     return Coverage(
         "explicit",
         complete=True,
@@ -143,6 +167,9 @@ def _search_coverage(counts: SearchCounts, planner: CachingPlanner) -> Coverage:
         states=counts.states,
         solver_calls=planner.solver_calls,
         cache_hits=planner.hits,
+        choice_points=counts.choice_points if every else None,
+        choices=counts.choices if every else None,
+        merged=counts.merged if every else None,
     )
 
 
@@ -156,7 +183,7 @@ def _check_search(
 ) -> Verdict:
     spec = ctx.spec
     found, counts = explore(mission, spec, planner, deadline=deadline, on_progress=on_progress)
-    cov = _search_coverage(counts, planner)
+    cov = _search_coverage(counts, planner, spec)
     if found is not None:
         j = found.judgement
         violation = Violation(step=j.step, agent=j.agent, what=j.reason)
@@ -189,7 +216,12 @@ def _check_recoverability(
     deadline: float | None,
 ) -> Verdict:
     executor = Executor(mission, planner)
-    states = undisturbed_run(executor)
+    tree = None
+    if ctx.spec.plans == "every-optimal":
+        tree = undisturbed_tree(executor, ctx.spec, deadline)
+        states: Sequence[ExecState] = tree.states
+    else:
+        states = undisturbed_run(executor)
     env = mission.envelope
     if env is None or env.max_events == 0:
         reason = "the scenario's envelope allows no disturbance"
@@ -201,6 +233,8 @@ def _check_recoverability(
         disturbances=found.checked,
         solver_calls=planner.solver_calls,
         cache_hits=planner.hits,
+        choice_points=None if tree is None else tree.choice_points,
+        choices=None if tree is None else tree.choices,
     )
     if found.first_bad is not None:
         after, violation = found.first_bad

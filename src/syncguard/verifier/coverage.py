@@ -106,6 +106,13 @@ class Coverage:
     disturbances: int | None = None
     solver_calls: int | None = None
     cache_hits: int | None = None
+    choice_points: int | None = None
+    """``plans: every-optimal``: the steps at which a run branched on a choice."""
+    choices: int | None = None
+    """``plans: every-optimal``: the branches taken there (optimal plans × shortest recovery
+    paths), all together."""
+    merged: int | None = None
+    """``plans: every-optimal``: states not explored again, an equivalent one having been."""
 
     def to_data(self) -> dict[str, JsonValue]:
         by_events: dict[str, JsonValue] | None = None
@@ -121,6 +128,9 @@ class Coverage:
             ("disturbances", self.disturbances),
             ("solver_calls", self.solver_calls),
             ("cache_hits", self.cache_hits),
+            ("choice_points", self.choice_points),
+            ("choices", self.choices),
+            ("merged", self.merged),
         )
         out: dict[str, JsonValue] = {"method": self.method, "complete": self.complete}
         out.update((key, value) for key, value in counts if value is not None)
@@ -143,6 +153,9 @@ class Coverage:
             disturbances=data.get("disturbances"),
             solver_calls=data.get("solver_calls"),
             cache_hits=data.get("cache_hits"),
+            choice_points=data.get("choice_points"),
+            choices=data.get("choices"),
+            merged=data.get("merged"),
         )
 
 

@@ -248,6 +248,51 @@ def theorem2_target(
     return best
 
 
+def plan_facts(
+    mission: Mission, spec: PropertySpec, plan: JointPlan | None, sites: tuple[str, ...]
+) -> object:
+    """What :func:`judge` reads from the plan made at ``from`` (``sites`` being ``Ξ_from``):
+    ``k*`` of the property's agent, ``(k', X̂')``, ``(i_max, k*, k')``. Two runs that agree on
+    these, and on the rest :func:`judged_part` keeps, are judged alike whatever else their
+    plans say (the search of ``plans: every-optimal`` merges them)."""
+    if plan is None:
+        return None
+    f = spec.from_step
+    if spec.name in ("sync", "satisfaction"):
+        agent = spec.agent
+        assert agent is not None
+        k_star = next_sync(mission, plan, agent, f)
+        if spec.name == "sync" or k_star is None:
+            return k_star
+        return k_star, last_site_step(mission, plan, agent, f, k_star, sites)
+    if spec.name == "theorem2":
+        return theorem2_target(mission, plan, f, sites)
+    return ()
+
+
+def judged_part(mission: Mission, spec: PropertySpec, records: Sequence[StepRecord]) -> object:
+    """Everything of ``records`` that :func:`judge` reads, now or once the run goes on: the
+    plan facts at ``from`` (:func:`plan_facts`), ``Ξ_from``, and per step the realized joint
+    state, the synced agents, the recoveries' ``n*``, the unrecoverable and the lost agents.
+    Not the plans, eigen plans, beliefs or recovery paths themselves."""
+    f = spec.from_step
+    at_from = None
+    if len(records) > f:
+        base = records[f]
+        at_from = (plan_facts(mission, spec, base.plan, base.working_set), base.working_set)
+    steps = tuple(
+        (
+            r.realized,
+            r.synced,
+            tuple((x.agent, x.n_star) for x in r.recoveries),
+            r.unrecoverable,
+            r.lost,
+        )
+        for r in records
+    )
+    return at_from, steps
+
+
 def _judge_theorem(
     mission: Mission,
     spec: PropertySpec,

@@ -16,6 +16,7 @@ from syncguard.executor import ExecState, Executor, StepRecord
 from syncguard.model import DisturbanceError, DisturbanceEvent, Mission, next_sync_step
 from syncguard.model.exceptions import BudgetExceeded
 from syncguard.model.properties import PropertySpec
+from syncguard.verifier.search import check_folded, merge_key
 from syncguard.verifier.verdict import RecoveryRow, Violation
 
 
@@ -53,6 +54,53 @@ def undisturbed_run(executor: Executor) -> list[ExecState]:
 
 
 @dataclass(frozen=True)
+class UndisturbedTree:
+    """Every state of every undisturbed run under ``plans: every-optimal`` (depth first, the
+    own run's states first), and how often the runs branched."""
+
+    states: tuple[ExecState, ...]
+    choice_points: int
+    choices: int
+
+
+def undisturbed_tree(
+    executor: Executor, spec: PropertySpec, deadline: float | None
+) -> UndisturbedTree:
+    """The undisturbed runs of every choice of optimal plan (no disturbance, so no recovery
+    to choose): a tree whose branches share their prefixes, a state equivalent to one already
+    in it left out (:func:`~syncguard.verifier.search.merge_key`; what :func:`survey` reads
+    of a state is among what the key compares).
+
+    Raises
+    ------
+    BudgetExceeded
+        When ``deadline`` passes, or a planning call has too many optimal plans.
+    """
+    roots = executor.init_branches()
+    points, choices = (1, len(roots)) if len(roots) > 1 else (0, 0)
+    out: list[ExecState] = []
+    stack = list(reversed(roots))
+    seen: set[object] = set()
+    while stack:
+        state = stack.pop()
+        if deadline is not None and time.monotonic() > deadline:
+            raise BudgetExceeded("time budget exhausted")
+        key = merge_key(executor.mission, spec, state)
+        if key in seen:
+            continue
+        seen.add(key)
+        out.append(state)
+        if state.finished:
+            continue
+        children = executor.branches(state, ())
+        check_folded(executor, state, children)
+        if len(children) > 1:
+            points, choices = points + 1, choices + len(children)
+        stack.extend(reversed(children))
+    return UndisturbedTree(tuple(out), points, choices)
+
+
+@dataclass(frozen=True)
 class Survey:
     """What :func:`survey` found."""
 
@@ -80,6 +128,8 @@ def survey(
 ) -> Survey:
     """Disturb the run of ``states`` at each of its steps by each event the envelope allows
     (of ``spec.agent`` only, if it names one) and check each recovery against its bound.
+    ``states`` may be a tree of runs (:func:`undisturbed_tree`): each unfinished state is
+    disturbed at its next step.
 
     Raises
     ------
@@ -90,7 +140,9 @@ def survey(
     tallies: dict[tuple[str, int], _Tally] = {}
     checked = 0
     first_bad: tuple[ExecState, Violation] | None = None
-    for before in states[:-1]:
+    for before in states:
+        if before.finished:
+            continue
         k = before.step + 1
         for agent, options in executor.disturbance_options(before).items():
             if spec.agent is not None and agent != spec.agent:
@@ -143,4 +195,13 @@ def event_text(event: DisturbanceEvent) -> str:
     return ", ".join(parts) or "no change"
 
 
-__all__ = ["Survey", "event_text", "recovery_bound", "recovery_of", "survey", "undisturbed_run"]
+__all__ = [
+    "Survey",
+    "UndisturbedTree",
+    "event_text",
+    "recovery_bound",
+    "recovery_of",
+    "survey",
+    "undisturbed_run",
+    "undisturbed_tree",
+]

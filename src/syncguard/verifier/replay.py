@@ -2,7 +2,9 @@
 
 Replaying runs the executor with the recorded events and the recorded plans, checks every step
 against the trace, checks every recorded plan against its planning problem (Φ, Ψ, Ξ; by the
-model's rules), and judges the property again on the replayed run (:func:`rejudge`).
+model's rules) and for being optimal, and judges the property again on the replayed run
+(:func:`rejudge`). A trace of ``plans: every-optimal`` may record any optimal plan and any
+shortest recovery path: the replay takes the recorded one after checking it is one of them.
 """
 
 from __future__ import annotations
@@ -10,9 +12,10 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 
-from syncguard.executor import Executor, StepRecord
+from syncguard.executor import ExecState, Executor, StepRecord
 from syncguard.model import (
     DisturbanceError,
+    JointPlan,
     Mission,
     ModelError,
     PlanError,
@@ -21,9 +24,9 @@ from syncguard.model import (
     TraceError,
     TransitionError,
 )
-from syncguard.model.constraints import check_solution
+from syncguard.model.constraints import PlanningProblem, check_solution, objective_value
 from syncguard.model.properties import PropertySpec
-from syncguard.planner import planning_problem
+from syncguard.planner import Solution, planning_problem, solve_once
 from syncguard.verifier.coverage import Bound, Violation
 from syncguard.verifier.properties import judge, planned_by
 from syncguard.verifier.recoverability import recovery_bound, recovery_of
@@ -32,12 +35,17 @@ from syncguard.verifier.trace import FORMAT, Trace, TracePlanner, parse_trace
 
 class ReplayPlanner:
     """Answers each planner call with the plan the trace recorded for that step, after
-    checking that plan against the call's planning problem (Φ, Ψ, Ξ)."""
+    checking that plan against the call's planning problem (Φ, Ψ, Ξ) and that it is optimal
+    (𝒪's optimum, computed again)."""
 
     def __init__(self, mission: Mission, records: Sequence[StepRecord]) -> None:
         self.mission = mission
         self.records = records
         self.problems: list[str] = []
+
+    def answers(self, request: PlanRequest) -> tuple[PlanResponse, ...]:
+        """The recorded answer, as the only choice (``plans: every-optimal`` replays)."""
+        return (self.plan(request),)
 
     def plan(self, request: PlanRequest) -> PlanResponse:
         k = request.step
@@ -53,11 +61,27 @@ class ReplayPlanner:
         if plan is None:
             self.problems.append(f"step {k}: the trace says a plan was found but records none")
             return PlanResponse(None, "not in trace")
+        problem = planning_problem(request)
         try:
-            check_solution(planning_problem(request), plan)
+            check_solution(problem, plan)
         except PlanError as exc:
             self.problems.append(f"step {k}: the recorded plan does not answer its problem: {exc}")
+        else:
+            self._check_optimal(k, problem, plan)
         return PlanResponse(plan, record.explanation)
+
+    def _check_optimal(self, k: int, problem: PlanningProblem, plan: JointPlan) -> None:
+        """The recorded plan's objective value must be 𝒪's optimum for the problem."""
+        best = solve_once(problem, seed=self.mission.planner.seed, timeout_ms=None)
+        if not isinstance(best, Solution):
+            self.problems.append(f"step {k}: 𝒪 finds no plan for the recorded plan's problem")
+            return
+        value = objective_value(problem, plan)
+        if value != best.value:
+            self.problems.append(
+                f"step {k}: the recorded plan is not optimal ({best.objective} {value}, "
+                f"𝒪's optimum {best.value})"
+            )
 
 
 @dataclass(frozen=True)
@@ -153,12 +177,9 @@ def replay(
         return Replay(False, (*problems, unknown), ())
     planner = ReplayPlanner(m, trace.records)
     executor = Executor(m, planner)
-    events = trace.events
     problems.extend(_header_problems(trace, m))
     try:
-        state = executor.finish(
-            executor.init(), lambda s: [e for e in events if e.step == s.step + 1]
-        )
+        state = _run(executor, trace, problems)
     except (DisturbanceError, TransitionError, PlanError, ModelError, TraceError) as exc:
         return Replay(False, (*problems, f"the executor refused the trace: {exc}"), ())
     problems.extend(planner.problems)
@@ -177,6 +198,30 @@ def replay(
     if violation is not None:
         problems.append(violation)
     return Replay(not problems, tuple(problems), records)
+
+
+def _run(executor: Executor, trace: Trace, problems: list[str]) -> ExecState:
+    """The replayed run: the recorded events and plans; Algorithm 2's own recovery paths, or
+    (``plans: every-optimal``) the recorded ones, each checked to be a shortest one."""
+    state = executor.init()
+    every = trace.spec.plans == "every-optimal"
+    while not state.finished:
+        k = state.step + 1
+        events = [e for e in trace.events if e.step == k]
+        if not every:
+            state = executor.step(state, events)
+            continue
+        branches = executor.branches(state, events)
+        recorded = trace.records[k].recoveries if k < len(trace.records) else None
+        chosen = next((b for b in branches if b.records[-1].recoveries == recorded), None)
+        if chosen is None:
+            problems.append(
+                f"step {k}: the recorded recoveries are not shortest recovery paths of "
+                "Algorithm 2 (or not the ones the step needs)"
+            )
+            chosen = branches[0]
+        state = chosen
+    return state
 
 
 def rejudge(

@@ -143,6 +143,7 @@ def json_report(files: list[FileResult]) -> list[dict[str, Any]]:
                         "scenario": f.path,
                         "mission": f.name,
                         "property": c.label,
+                        "plans": c.spec.plans,
                         "status": "error",
                         "expect": c.expect,
                         "reason": c.reason,
@@ -274,10 +275,16 @@ def _details(f: FileResult, c: CheckResult) -> str:
     lines = [
         f"{_where(f.path, c.line, c.column)}: {c.label}: {c.status}{expect}",
         c.reason,
+        f"plans: {c.spec.plans}; engine: {_engine(c)}",
     ]
     if c.trace_path is not None:
         lines.append(f"trace: {c.trace_path}")
     return "\n".join(lines)
+
+
+def _engine(c: CheckResult) -> str:
+    """Which engine decided (``-`` for a check that raised before a verdict)."""
+    return "-" if c.verdict is None else c.verdict.coverage.method
 
 
 # -- SARIF 2.1.0 ----------------------------------------------------------------------------------
@@ -377,7 +384,13 @@ def _failed_check_result(f: FileResult, c: CheckResult, rule_ids: list[str]) -> 
         "level": "error",
         "message": {"text": f"{c.label}: {c.failure_message()}"},
         "locations": [_location(f.path, c.line, c.column)],
-        "properties": {"status": c.status, "expect": c.expect, "property": c.label},
+        "properties": {
+            "status": c.status,
+            "expect": c.expect,
+            "property": c.label,
+            "plans": c.spec.plans,
+            "engine": _engine(c),
+        },
     }
     if c.trace_path is not None:
         result["relatedLocations"] = [

@@ -20,7 +20,7 @@ from syncguard.model import DisturbanceError, DisturbanceEvent, Mission
 from syncguard.model.exceptions import BudgetExceeded
 from syncguard.model.properties import PropertySpec
 from syncguard.planner.cache import CachingPlanner
-from syncguard.verifier.properties import PENDING, Judgement, judge
+from syncguard.verifier.properties import PENDING, Judgement, judge, judged_part
 
 
 @dataclass
@@ -34,6 +34,37 @@ class SearchCounts:
     vacuous: int = 0
     holds: int = 0
     sequences_by_events: dict[int, int] = field(default_factory=dict)
+    choice_points: int = 0
+    """``plans: every-optimal``: steps at which the run branched on a choice (several optimal
+    plans, or several shortest recovery paths)."""
+    choices: int = 0
+    """``plans: every-optimal``: the branches taken at those steps, all together."""
+    merged: int = 0
+    """``plans: every-optimal``: states not explored again because an equivalent one was (the
+    same run state and the same judged part of the records; see :func:`merge_key`)."""
+
+    def branched(self, branches: int) -> None:
+        if branches > 1:
+            self.choice_points += 1
+            self.choices += branches
+
+
+class FoldedTailRead(Exception):
+    """A planning call found no plan right after a choice that stood for several optimal
+    plans differing only in free agents' tails (``CachingPlanner.folded``): those tails are
+    now read, so the check must be made again with every optimal plan on its own."""
+
+
+def check_folded(executor: Executor, state: ExecState, children: tuple[ExecState, ...]) -> None:
+    """Raise :class:`FoldedTailRead` if ``state``'s plan stands for several and a child's
+    planning call found none (the only way its free tails are read)."""
+    folded: set[object] | None = getattr(executor.planner, "folded", None)
+    if not folded or state.plan not in folded:
+        return
+    for child in children:
+        record = child.records[-1]
+        if record.planner_called and not record.plan_found:
+            raise FoldedTailRead(f"no plan at step {record.step} after a folded choice")
 
 
 @dataclass(frozen=True)
@@ -81,20 +112,66 @@ def explore(
     """
     executor = Executor(mission, planner)
     coverage = SearchCounts()
-    root = executor.init()
+    every = spec.plans == "every-optimal"
+    roots = executor.init_branches() if every else (executor.init(),)
     env = mission.envelope
     max_events = env.max_events if (env is not None and spec.disturbed) else 0
     for exact in range(max_events + 1):
-        found = _explore_exactly(executor, spec, root, exact, coverage, deadline, on_progress)
+        if exact == 0:
+            coverage.branched(len(roots))
+        found = _explore_exactly(executor, spec, roots, exact, coverage, deadline, on_progress)
         if found is not None:
             return found, coverage
     return None, coverage
 
 
+def merge_key(mission: Mission, spec: PropertySpec, state: ExecState) -> object:
+    """Two states with equal keys have the same future (the executor reads every field of a
+    run state but its records) and every extension of their runs is judged alike (the
+    records agree on :func:`~syncguard.verifier.properties.judged_part`): exploring one is
+    exploring both. Choices that differ only in what nothing reads any more (a plan the
+    planner replaced, an eigen plan a new plan overwrote, a recovery path's inner states once
+    passed) meet here."""
+    fields = (
+        state.step,
+        state.realized,
+        state.eigen,
+        state.beliefs,
+        state.plan,
+        state.lost,
+        state.last_sync,
+        state.visits,
+        state.confirmed,
+        state.events,
+        state.aborts,
+        state.finished,
+    )
+    return fields, judged_part(mission, spec, state.records)
+
+
+def successors(
+    executor: Executor,
+    state: ExecState,
+    events: tuple[DisturbanceEvent, ...],
+    *,
+    every: bool,
+    counts: SearchCounts | None = None,
+) -> tuple[ExecState, ...]:
+    """The states after the next step with ``events``: the one of syncguard's own choices, or
+    (``every``) one per choice of optimal plan and shortest recovery path."""
+    if not every:
+        return (executor.step(state, events),)
+    out = executor.branches(state, events)
+    check_folded(executor, state, out)
+    if counts is not None:
+        counts.branched(len(out))
+    return out
+
+
 def _explore_exactly(
     executor: Executor,
     spec: PropertySpec,
-    root: ExecState,
+    roots: tuple[ExecState, ...],
     exact: int,
     coverage: SearchCounts,
     deadline: float | None,
@@ -102,9 +179,19 @@ def _explore_exactly(
 ) -> Found | None:
     """Depth-first over runs with exactly ``exact`` disturbance events."""
     mission = executor.mission
-    stack: list[ExecState] = [root]
+    every = spec.plans == "every-optimal"
+    # a branch point is counted once, in the pass of the events it has (its own pass)
+    stack: list[ExecState] = list(reversed(roots))
+    seen: set[object] = set()
     while stack:
         state = stack.pop()
+        if every:
+            key = merge_key(mission, spec, state)
+            if key in seen:
+                if len(state.events) == exact:
+                    coverage.merged += 1
+                continue
+            seen.add(key)
         coverage.states += 1
         if deadline is not None and time.monotonic() > deadline:
             raise BudgetExceeded("time budget exhausted")
@@ -135,10 +222,12 @@ def _explore_exactly(
         if remaining:
             for combo in event_combinations(executor, state, remaining):
                 try:
-                    children.append(executor.step(state, combo))
+                    after = successors(executor, state, combo, every=every, counts=coverage)
                 except DisturbanceError:
                     continue  # this combination cannot happen (e.g. it disables a step)
-        children.insert(0, executor.step(state, ()))
+                children.extend(after)
+        mine = coverage if used == exact else None
+        children[:0] = successors(executor, state, (), every=every, counts=mine)
         stack.extend(reversed(children))
     return None
 

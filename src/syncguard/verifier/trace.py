@@ -70,6 +70,7 @@ def spec_data(spec: PropertySpec) -> dict[str, JsonValue]:
         "assume": spec.assume,
         "max_steps": spec.max_steps,
         "until_sync": spec.until_sync,
+        "plans": spec.plans,
     }
 
 
@@ -81,6 +82,7 @@ def spec_from_data(data: Any) -> PropertySpec:
         assume=data.get("assume"),
         max_steps=data.get("max_steps"),
         until_sync=bool(data.get("until_sync", False)),
+        plans=data.get("plans", "own"),
     )
 
 

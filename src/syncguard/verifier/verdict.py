@@ -134,6 +134,8 @@ class Verdict:
             "scenario": ctx.scenario,
             "mission": ctx.mission,
             "property": ctx.spec.label(),
+            "plans": ctx.spec.plans,
+            "engine": self.coverage.method,
             "status": self.status,
             "expect": ctx.expect,
             "reason": self.reason,

@@ -80,7 +80,25 @@ def totals_line(files: list[FileResult], out_dir: str) -> str:
     written = sum(1 for c in checks if c.trace_path)
     if written:
         text += f"; {written} trace(s) in {out_dir}"
+    text += decided_by(checks)
     return text + f"; {sum(c.seconds for c in checks):.2f} s"
+
+
+def decided_by(checks: list[CheckResult]) -> str:
+    """``; plans: own (10), every-optimal (1); engine: explicit (10), symbolic (1)``: which
+    plans the verdicts speak of and which engine decided them (docs/design.md §5)."""
+    if not checks:
+        return ""
+    plans: Counter[str] = Counter(c.spec.plans for c in checks)
+    engines: Counter[str] = Counter(
+        c.verdict.coverage.method for c in checks if c.verdict is not None
+    )
+
+    def counted(counts: Counter[str]) -> str:
+        return ", ".join(f"{name} ({n})" for name, n in sorted(counts.items()))
+
+    text = f"; plans: {counted(plans)}"
+    return text + (f"; engine: {counted(engines)}" if engines else "")
 
 
 def text_report(files: list[FileResult], out_dir: str) -> list[Table | str]:
@@ -97,4 +115,4 @@ def text_report(files: list[FileResult], out_dir: str) -> list[Table | str]:
     return [summary_table(files), *blank, *notes, totals_line(files, out_dir)]
 
 
-__all__ = ["MARKS", "note_lines", "summary_table", "text_report", "totals_line"]
+__all__ = ["MARKS", "decided_by", "note_lines", "summary_table", "text_report", "totals_line"]
