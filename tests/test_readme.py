@@ -7,7 +7,8 @@ near the checkout). A ```` ```text ```` block right after a command block is tha
 stdout and stderr together must equal it, line for line, except that
 
 - a line ``...`` stands for any number of lines (none included), and
-- durations (``0.38 s``) are compared as ``N s``: they are the one thing that varies; and
+- durations (``0.38 s``) are compared as ``N s`` and z3's query counts (``25 calls``) as ``N
+  calls``: they are the things that vary (the count with the z3 release, the plan does not); and
   runs of spaces inside a line as one space (a table's columns widen with its durations).
 
 Install steps are not repeated: ``python3 -m venv .venv && .venv/bin/pip install ... &&`` is
@@ -36,6 +37,7 @@ FENCE = re.compile(r"^```(\w*)\s*$")
 MARKER = re.compile(r"^<!-- readme-test: (skip: .+|needs dot) -->$")
 INSTALL = re.compile(r"^python3 -m venv \.venv && \.venv/bin/pip install -q -e \S+ && ")
 DURATION = re.compile(r"\b\d+\.\d+ s\b")
+SOLVER_CALLS = re.compile(r"\b\d+ calls\b")
 SPACES = re.compile(r"(?<=\S) {2,}")
 IGNORED = {
     ".git",
@@ -96,7 +98,7 @@ def readme_blocks(text: str) -> list[Block]:
 def normal(line: str) -> str:
     """A line with its durations as ``N s`` and runs of spaces as one (a table's columns widen
     with its longest duration)."""
-    return SPACES.sub(" ", DURATION.sub("N s", line)).rstrip()
+    return SPACES.sub(" ", SOLVER_CALLS.sub("N calls", DURATION.sub("N s", line))).rstrip()
 
 
 def matches(expected: str, actual: str) -> bool:

@@ -83,12 +83,12 @@ def test_plan_text_and_json() -> None:
     blocks = plan_text(problem, result)
     assert blocks[0] == "first-mission: plan from step 0 to 10; makespan = 8 (optimal)"
     assert isinstance(blocks[1], Table)
-    assert blocks[2:4] == ["sync steps (* in the table):", "  U: 0, 3, 4, 5, 10"]
+    assert blocks[2:4] == ["sync steps (* in the table):", "  U: 0, 6, 7"]
     assert blocks[4] == "sites:"
     assert str(blocks[-1]).startswith("solver: ")
     assert "0,1/e6*" in _plain(plan_table(mission, result.plan))
     data = json.loads(plan_json("f.yaml", problem, result))
-    assert data["status"] == "plan" and data["sync_steps"] == {"U": [0, 3, 4, 5, 10]}
+    assert data["status"] == "plan" and data["sync_steps"] == {"U": [0, 6, 7]}
     assert list(data) == [
         "scenario",
         "status",
