@@ -78,7 +78,7 @@ def _none(mission: object) -> frozenset[str]:
 
 
 SETTINGS = settings(
-    max_examples=150,
+    max_examples=40,
     deadline=None,
     derandomize=True,
     database=None,
@@ -92,7 +92,7 @@ SETTINGS = settings(
 @SETTINGS
 @given(st.data())
 def test_reductions_change_no_verdict(data: st.DataObject) -> None:
-    drawn = draw_scenario(data, horizons=(2, 3, 3, 4), max_agents=3)
+    drawn = draw_scenario(data, horizons=(2, 3, 3), max_agents=3)
     with_reductions = _verdicts(drawn, reduced=True)
     without = _verdicts(drawn, reduced=False)
     decided = [

@@ -208,6 +208,13 @@ def _vacuous_reason(mission: Mission, spec: PropertySpec, planner: CachingPlanne
     return j.reason
 
 
+def _own_run_fails(executor: Executor, spec: PropertySpec, states: Sequence[ExecState]) -> bool:
+    env = executor.mission.envelope
+    if env is None or env.max_events == 0:
+        return False
+    return survey(executor, spec, states, None).first_bad is not None
+
+
 def _check_recoverability(
     ctx: CheckContext,
     scenario: Scenario,
@@ -217,11 +224,12 @@ def _check_recoverability(
 ) -> Verdict:
     executor = Executor(mission, planner)
     tree = None
-    if ctx.spec.plans == "every-optimal":
+    states: Sequence[ExecState] = undisturbed_run(executor)
+    if ctx.spec.plans == "every-optimal" and not _own_run_fails(executor, ctx.spec, states):
+        # the own run's choices are among every-optimal's: a bad disturbance there is one of
+        # its counterexamples, found without listing the other runs
         tree = undisturbed_tree(executor, ctx.spec, deadline)
-        states: Sequence[ExecState] = tree.states
-    else:
-        states = undisturbed_run(executor)
+        states = tree.states
     env = mission.envelope
     if env is None or env.max_events == 0:
         reason = "the scenario's envelope allows no disturbance"
