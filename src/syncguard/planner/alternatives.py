@@ -28,7 +28,7 @@ from syncguard.model.constraints import (
     energy_spent,
     makespan,
 )
-from syncguard.planner.oracle import Infeasible, Solution, SolveStats, Unknown, solve
+from syncguard.planner.oracle import Clock, Infeasible, Solution, Unknown, solve
 
 
 @dataclass(frozen=True)
@@ -68,16 +68,6 @@ def plan_key(problem: PlanningProblem, plan: JointPlan) -> tuple[int, ...]:
                 energy = plan.at(t)[i].energy
                 key.append(-1 if energy is None else energy)
     return tuple(key)
-
-
-class _Clock:
-    def __init__(self, stats: SolveStats) -> None:
-        self.build = stats.build_seconds
-        self.solve = stats.solve_seconds
-        self.calls = stats.solver_calls
-
-    def stats(self) -> SolveStats:
-        return SolveStats(self.build, self.solve, self.calls)
 
 
 def optimal_plans(
@@ -138,7 +128,7 @@ def optimal_plans(
             "a solver budget ran out before 𝒪's plan was proven optimal and canonical",
             result.stats,
         )
-    clock = _Clock(result.stats)
+    clock = Clock(result.stats)
     t0 = time.perf_counter()
     enum = _Enumeration(problem, seed, timeout_ms, result.value, fold)
     enum.block(result.plan)

@@ -67,11 +67,14 @@ class Unknown:
 Result = Solution | Infeasible | Unknown
 
 
-class _Clock:
-    def __init__(self) -> None:
-        self.build = 0.0
-        self.solve = 0.0
-        self.calls = 0
+class Clock:
+    """What a call of 𝒪 (or a listing of its answers) has cost so far; ``start``: costs
+    already spent (another call's :class:`SolveStats`)."""
+
+    def __init__(self, start: SolveStats | None = None) -> None:
+        self.build = 0.0 if start is None else start.build_seconds
+        self.solve = 0.0 if start is None else start.solve_seconds
+        self.calls = 0 if start is None else start.solver_calls
 
     def stats(self) -> SolveStats:
         return SolveStats(self.build, self.solve, self.calls)
@@ -124,7 +127,7 @@ def solve(
     InternalError
         If a decoded plan fails the model's checks (a bug in the encodings).
     """
-    clock = _Clock()
+    clock = Clock()
     t0 = time.perf_counter()
     unrolling = Unrolling(problem, site_chain=site_chain)
     hint = _usable_hint(problem)
@@ -154,7 +157,7 @@ def _solve_canonical(
     unrolling: Unrolling,
     session: Z3Session,
     guards: tuple[str, ...],
-    clock: _Clock,
+    clock: Clock,
     hint: JointPlan | None,
     seed: int,
     timeout_ms: int | None,
@@ -273,7 +276,7 @@ def _canonical(
     unrolling: Unrolling,
     session: Z3Session,
     guards: tuple[str, ...],
-    clock: _Clock,
+    clock: Clock,
     models: _Models,
     value: int,
     fixed: str | None = None,
@@ -329,7 +332,7 @@ class _TieBreak:
         unrolling: Unrolling,
         session: Z3Session,
         base: tuple[str, ...],
-        clock: _Clock,
+        clock: Clock,
         models: _Models,
     ) -> None:
         self.problem = problem
@@ -499,7 +502,7 @@ def _minimize(
     unrolling: Unrolling,
     session: Z3Session,
     guards: tuple[str, ...],
-    clock: _Clock,
+    clock: Clock,
     best: JointPlan,
     *,
     low: int | None = None,
@@ -548,7 +551,7 @@ def _first_answer(
     problem: PlanningProblem,
     session: Z3Session,
     guards: tuple[str, ...],
-    clock: _Clock,
+    clock: Clock,
     seed: int,
     timeout_ms: int | None,
 ) -> Infeasible | Unknown | None:
@@ -573,7 +576,7 @@ def _usable_hint(problem: PlanningProblem) -> JointPlan | None:
     return problem.hint
 
 
-def _check(session: Z3Session, guards: tuple[str, ...], clock: _Clock) -> str:
+def _check(session: Z3Session, guards: tuple[str, ...], clock: Clock) -> str:
     t0 = time.perf_counter()
     answer = session.check(guards)
     clock.solve += time.perf_counter() - t0
@@ -591,7 +594,7 @@ def _decoded(problem: PlanningProblem, unrolling: Unrolling, session: Z3Session)
 
 
 def _explain(
-    problem: PlanningProblem, seed: int, timeout_ms: int | None, clock: _Clock
+    problem: PlanningProblem, seed: int, timeout_ms: int | None, clock: Clock
 ) -> Infeasible | Unknown:
     """Rebuild without pinning frozen prefixes into the domains, so every named group is
     removable, and read the unsatisfiable core."""
