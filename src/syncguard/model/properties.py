@@ -57,7 +57,7 @@ def is_status(text: str) -> TypeGuard[Status]:
 
 
 UNIMPLEMENTED_QUANTIFIER = (
-    "plans: {plans} needs the symbolic engine, which this syncguard does not have yet "
+    "{plans} needs the symbolic engine, which this syncguard does not have yet "
     "(use own or every-optimal)"
 )
 
@@ -92,7 +92,7 @@ class PropertySpec:
         if self.assume is not None and self.name in ("plan", "recoverability"):
             out.append(f"property {self.name} has no hypothesis to drop")
         if self.plans not in IMPLEMENTED_QUANTIFIERS:
-            out.append(UNIMPLEMENTED_QUANTIFIER.format(plans=self.plans))
+            out.append("plans " + UNIMPLEMENTED_QUANTIFIER.format(plans=self.plans))
         return out
 
     @property
