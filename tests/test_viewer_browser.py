@@ -142,7 +142,8 @@ def test_map_lanes_and_table_exist(road: Page) -> None:
     assert page.locator("#map .agent").count() == len(trace["agents"])
     assert page.locator("#state-table tbody tr").count() == len(trace["agents"])
     assert page.locator("#lanes .col").count() == len(trace["steps"])
-    assert "Violation at step 18, agent A1" in page.inner_text("#violation-bar")
+    k = trace["violation"]["step"]
+    assert f"Violation at step {k}, agent A1" in page.inner_text("#violation-bar")
     assert_step_shown(road, trace, 0)
     # the selected agent (the violation's) has its four paths drawn
     assert page.input_value("#agent-select") == "A1"
@@ -199,11 +200,11 @@ def test_jump_to_violation(road: Page) -> None:
 
 
 def test_selecting_an_agent_redraws_its_plans(road: Page) -> None:
-    page = road.page
-    page.select_option("#agent-select", "G0")
+    page = road.page  # A0 is not the violation's agent, and its plan at step 3 moves (G0's waits)
+    page.select_option("#agent-select", "A0")
     page.fill("#step-slider", "3")
     page.dispatch_event("#step-slider", "input")
-    assert page.locator('#state-table tr.selected[data-agent="G0"]').count() == 1
+    assert page.locator('#state-table tr.selected[data-agent="A0"]').count() == 1
     points = page.get_attribute('#map [data-path="eigen"]', "points")
     assert points and len(points.split()) > 3
 
