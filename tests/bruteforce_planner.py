@@ -162,6 +162,23 @@ class Model:
         return mask
 
 
+_MODELS: dict[int, tuple[Mission, Model]] = {}
+
+
+def model_of(mission: Mission) -> Model:
+    """One :class:`Model` per mission (it is a function of the mission alone; its successor
+    cache only grows), so that :func:`all_plans` and :func:`joints_cost`, called once per
+    planning problem and once per plan, do not rebuild it every time."""
+    found = _MODELS.get(id(mission))
+    if found is not None and found[0] is mission:
+        return found[1]
+    if len(_MODELS) > 256:
+        _MODELS.clear()
+    model = Model(mission)
+    _MODELS[id(mission)] = (mission, model)
+    return model
+
+
 @dataclass(frozen=True)
 class Answer:
     """What the exhaustive search found."""
@@ -327,7 +344,7 @@ def all_plans(problem: PlanningProblem, limit: int = 20_000) -> list[list[Joint]
     the trajectories (each walk ends in a plan, so the walk costs what the plans do).
     """
     mission = problem.mission
-    model = Model(mission)
+    model = model_of(mission)
     k, horizon = problem.step, mission.horizon
     frozen, psi = _fixed_and_sync(problem)
 
@@ -388,7 +405,7 @@ def all_plans(problem: PlanningProblem, limit: int = 20_000) -> list[list[Joint]
 
 def joints_cost(problem: PlanningProblem, joints: list[Joint]) -> tuple[int, int]:
     """``(makespan, energy)`` of a trajectory from :func:`all_plans`, by hand."""
-    model = Model(problem.mission)
+    model = model_of(problem.mission)
     energy = 0
     for a, b in itertools.pairwise(joints):
         spent = model.step_cost(a, b)

@@ -57,7 +57,15 @@ def _connected_subset(data: st.DataObject, adjacent: dict[str, set[str]], start:
     return frozenset(reached)
 
 
-def draw_scenario(data: st.DataObject, *, envelope_prob: bool = True) -> Drawn:
+def draw_scenario(
+    data: st.DataObject,
+    *,
+    envelope_prob: bool = True,
+    horizons: tuple[int, ...] = (2, 3, 4, 4, 5, 5),
+    max_agents: int = 3,
+) -> Drawn:
+    """A random tiny scenario and its checks; ``horizons`` (sampled) and ``max_agents`` bound
+    its size (tests/test_verifier_every_optimal.py draws smaller ones)."""
     n = data.draw(st.integers(3, 7), label="nodes")
     nodes = tuple(f"n{i}" for i in range(n))
     edges = set()
@@ -71,8 +79,8 @@ def draw_scenario(data: st.DataObject, *, envelope_prob: bool = True) -> Drawn:
     for a, b in edges:
         adjacent[a].add(b)
         adjacent[b].add(a)
-    horizon = data.draw(st.sampled_from((2, 3, 4, 4, 5, 5)), label="H")
-    count = data.draw(st.integers(1, 3), label="agents")
+    horizon = data.draw(st.sampled_from(horizons), label="H")
+    count = data.draw(st.integers(1, max_agents), label="agents")
     names = NAMES[:count]
     regions: dict[str, frozenset[str]] = {}
 
