@@ -139,8 +139,7 @@ def test_plan_versions_dot_source(tmp_path: Path) -> None:
     # sync deliveries: planner at step k -> the agent's new version at step k
     edges = {line.split(" [")[0].strip() for line in src.splitlines() if "#1f5fbf" in line}
     expected = {f"P_{k} -> A0_{k}" for k in range(9)} | {
-        f"P_{k} -> A{i}_{k}"
-        for k, i in [(0, 1), (0, 2), (4, 1), (4, 2), (5, 1), (6, 2), (7, 2)]
+        f"P_{k} -> A{i}_{k}" for k, i in [(0, 1), (0, 2), (4, 1), (4, 2), (5, 1), (6, 2), (7, 2)]
     }
     assert edges == expected
     # the recovery and the violation at step 2
