@@ -58,7 +58,7 @@ def _verify(scenario: Scenario, c: CheckEntry) -> str:
 
 def _explicit(scenario: Scenario, c: CheckEntry) -> str:
     p = c.spec
-    spec = Spec(p.name, p.agent, p.from_step, p.assume, p.max_steps, p.until_sync)
+    spec = Spec(p.name, p.agent, p.from_step, p.assume, p.max_steps, p.until_sync, p.plans)
     return check_explicit(scenario.mission, spec).status
 
 
