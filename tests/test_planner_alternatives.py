@@ -28,6 +28,7 @@ from syncguard.model import (
     JointPlan,
     Mission,
     PlanError,
+    Recharge,
     TaskSite,
 )
 from syncguard.model.constraints import FrozenPrefix, PlanningProblem, check_solution
@@ -322,3 +323,68 @@ def test_a_plan_off_the_optimum_is_an_internal_error(monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(alternatives, "makespan", lambda problem, plan: real.value + 1)
     with pytest.raises(InternalError, match="optimum"):
         optimal_plans(problem)
+
+
+def _class_of(problem: PlanningProblem, joints: list[Joint], fold: frozenset[str]) -> str:
+    """What tells folded classes apart (``optimal_plans``' docstring): every unfolded agent's
+    whole part, energies included, and each folded agent's part up to step k + 1."""
+    names = problem.mission.agent_names
+    last = 1  # joints are listed from the problem's step
+    return repr(
+        tuple(
+            tuple(joint[i] for joint in (joints[: last + 1] if name in fold else joints))
+            for i, name in enumerate(names)
+        )
+    )
+
+
+def _check_folded(problem: PlanningProblem, fold: frozenset[str]) -> bool:
+    """One plan per class of the brute force's optimal plans; False if too many to list."""
+    plans = all_plans(problem)
+    if plans is None or not plans:
+        return False
+    costs = _costs(problem, plans)
+    best = min(costs)
+    want = {_class_of(problem, j, fold) for j, c in zip(plans, costs, strict=True) if c == best}
+    if len(want) > LIMIT:
+        return False
+    result = optimal_plans(problem, limit=LIMIT, fold=fold)
+    assert isinstance(result, OptimalPlans), result
+    got = [_class_of(problem, joints_of(plan), fold) for plan in result.plans]
+    assert len(set(got)) == len(got), "a class is listed twice"
+    assert set(got) == want
+    return len(want) > 1
+
+
+def test_a_partner_recharging_with_a_folded_agent_keeps_its_classes() -> None:
+    # A (battery 1, a move costs 1, recharge 1 on C's node) must reach n1 by step 1; C is
+    # folded after step 1. A's levels after n1 depend on where C's tail goes: if C stays on
+    # n1 A may recharge there, if C leaves it cannot. Those are different classes (A's part
+    # differs), even though the positions the clause blocks on are the same.
+    with_c = Recharge(1, with_agents=("C",))
+    m = Mission(
+        "hand",
+        3,
+        Graph(LINE, LINE_EDGES),
+        (
+            Agent("A", "uav", "n0", frozenset(LINE), Energy(1, 1, 1, 1, with_c)),
+            Agent("C", "ugv", "n1", frozenset(LINE), None),
+        ),
+        {},
+        (TaskSite("s", frozenset({"n1"}), frozenset({"uav"})),),
+    )
+    problem = PlanningProblem.initial(m)
+    assert _check_folded(problem, frozenset({"C"}))
+
+
+def test_folded_classes_are_the_brute_force_classes() -> None:
+    several = 0
+    for seed in range(120):
+        problem = random_problem(seed, "makespan" if seed % 2 else "energy")
+        names = problem.mission.agent_names
+        fold = frozenset(names[seed % len(names) :: 2])  # every other agent, from a seed's
+        try:
+            several += _check_folded(problem, fold)
+        except AssertionError as exc:
+            raise AssertionError(f"random_problem({seed}), fold {sorted(fold)}: {exc}") from exc
+    assert several >= 20

@@ -12,6 +12,9 @@ clause on its positions (``p{i}_{t}_{v}``, the encoding's decision variables) un
 formula is unsatisfiable. Energies need no blocking: the unrolling determines them from the
 positions (a move, a plain wait or a recharging wait, the last settled by the positions of
 the agent and its partners, fixes the next level from the last; the start level is fixed).
+With folded tails they do: an agent recharging with a folded agent has levels that depend on
+the folded agent's tail, which the clause no longer names, so the clause names the levels of
+every agent that is not folded as well.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, replace
 
-from syncguard.encodings import Unrolling, Z3Session, decode_plan
+from syncguard.encodings import SatSession, Session, Unrolling, Z3Session, decode_plan
 from syncguard.model import InternalError, JointPlan, PlanError
 from syncguard.model.constraints import (
     FrozenPrefix,
@@ -28,7 +31,15 @@ from syncguard.model.constraints import (
     energy_spent,
     makespan,
 )
-from syncguard.planner.oracle import Clock, Infeasible, Solution, Unknown, solve
+from syncguard.planner.oracle import (
+    Backend,
+    Clock,
+    Infeasible,
+    Solution,
+    Unknown,
+    solve,
+    solver_backend,
+)
 
 
 @dataclass(frozen=True)
@@ -77,6 +88,7 @@ def optimal_plans(
     timeout_ms: int | None = None,
     limit: int = 1000,
     fold: frozenset[str] = frozenset(),
+    backend: str | None = None,
 ) -> OptimalPlans | TooManyPlans | Infeasible | Unknown:
     """Every plan an optimal 𝒪 could return for ``problem``.
 
@@ -100,6 +112,9 @@ def optimal_plans(
         stands for each class of optimal plans equal but there — :func:`solve`'s for its own
         class, for every other class the canonical plan of the problem with the class's
         common part pinned (so the choice depends on the problem alone).
+    backend
+        ``"z3"`` or ``"cadical"``, as in :func:`solve` (default: ``$SYNCGUARD_SOLVER``, else
+        z3); the list is the same on both.
 
     Returns
     -------
@@ -120,7 +135,8 @@ def optimal_plans(
     """
     if limit < 1:
         raise ValueError(f"limit must be at least 1, not {limit}")
-    result = solve(problem, seed=seed, timeout_ms=timeout_ms)
+    solver = solver_backend(backend)
+    result = solve(problem, seed=seed, timeout_ms=timeout_ms, backend=solver)
     if not isinstance(result, Solution):
         return result
     if not result.optimal:
@@ -130,7 +146,7 @@ def optimal_plans(
         )
     clock = Clock(result.stats)
     t0 = time.perf_counter()
-    enum = _Enumeration(problem, seed, timeout_ms, result.value, fold)
+    enum = _Enumeration(problem, seed, timeout_ms, result.value, fold, solver)
     enum.block(result.plan)
     clock.build += time.perf_counter() - t0
     found: list[JointPlan] = []
@@ -150,7 +166,7 @@ def optimal_plans(
         enum.block(plan)
         clock.build += time.perf_counter() - t0
         if fold:
-            chosen = _class_plan(problem, plan, fold, seed, timeout_ms, result.value)
+            chosen = _class_plan(problem, plan, fold, seed, timeout_ms, result.value, solver)
             if not isinstance(chosen, JointPlan):
                 return chosen
             plan = chosen
@@ -166,6 +182,7 @@ def _class_plan(
     seed: int,
     timeout_ms: int | None,
     value: int,
+    solver: Backend,
 ) -> JointPlan | Unknown:
     """The canonical plan of ``member``'s class: ``problem`` with every part ``member`` shares
     with its class pinned (the other agents' whole parts, the folded agents' to step k + 1)."""
@@ -175,7 +192,7 @@ def _class_plan(
         last = min(k + 1, member.end) if name in fold else member.end
         pins.append(FrozenPrefix(name, k, tuple(part.at(t) for t in range(k, last + 1))))
     pinned = replace(problem, frozen=(*problem.frozen, *pins), hint=None)
-    result = solve(pinned, seed=seed, timeout_ms=timeout_ms)
+    result = solve(pinned, seed=seed, timeout_ms=timeout_ms, backend=solver)
     if isinstance(result, Solution) and result.optimal and result.value == value:
         return result.plan
     if isinstance(result, Unknown):
@@ -196,13 +213,19 @@ class _Enumeration:
         timeout_ms: int | None,
         value: int,
         fold: frozenset[str] = frozenset(),
+        solver: Backend = "z3",
     ) -> None:
         self.problem = problem
         self.value = value
         m = problem.mission
         k, h = problem.step, m.horizon
         u = self.unrolling = Unrolling(problem).build()
-        self.session = Z3Session(u.text, seed=seed, timeout_ms=timeout_ms)
+        # Z3Session looked up here, at call time: the tests stand other settings in for it
+        self.session: Session = (
+            SatSession(u.text, seed=seed, timeout_ms=timeout_ms)
+            if solver == "cadical"
+            else Z3Session(u.text, seed=seed, timeout_ms=timeout_ms)
+        )
         bound = u.makespan_bound if problem.objective == "makespan" else u.energy_bound
         guard, text = bound(value)
         self.session.add(text)
@@ -232,6 +255,11 @@ class _Enumeration:
             for i, t in self.charged
         ]
         self.reader = self.session.reader(digits)
+        # with folding, the levels of the unfolded agents tell classes apart too (a partner's
+        # recharge can depend on a folded tail); unfolded, the positions settle them
+        self.distinct_levels = (
+            [(i, t) for i, t in self.charged if names[i] not in fold and t > k] if fold else []
+        )
 
     def _capacity(self, i: int) -> int:
         energy = self.problem.mission.agents[i].energy
@@ -239,14 +267,20 @@ class _Enumeration:
         return energy.capacity
 
     def block(self, plan: JointPlan) -> None:
-        """Exclude ``plan``: some agent is elsewhere at some step."""
+        """Exclude ``plan`` (its class, when tails are folded): some agent is elsewhere at some
+        step, or some unfolded agent at another energy level."""
         if not self.free:
             return
+        u = self.unrolling
         g = self.problem.mission.graph
-        lits = [
-            f"(not {self.unrolling.pos(i, t, g.index(plan.at(t)[i].node))})"
-            for i, t in self.distinct
-        ]
+        lits = [f"(not {u.pos(i, t, g.index(plan.at(t)[i].node))})" for i, t in self.distinct]
+        for i, t in self.distinct_levels:
+            level = plan.at(t)[i].energy
+            assert level is not None
+            if level >= 1:
+                lits.append(f"(not {u.energy_bit(i, t, level)})")
+            if level < self._capacity(i):
+                lits.append(u.energy_bit(i, t, level + 1))
         self.session.add(f"(assert (or false {' '.join(lits)}))")
 
     def take(self) -> JointPlan:
