@@ -18,6 +18,7 @@ from typer.exceptions import TyperException
 
 from syncguard import __version__
 from syncguard.cli import (
+    cache_cmd,
     helptext,
     output,
     plan_cmd,
@@ -41,6 +42,7 @@ COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     render_cmd.register,
     sweep_cmd.register,
     schema_cmd.register,
+    cache_cmd.register,
 )
 """Registration functions of the commands, in help order."""
 

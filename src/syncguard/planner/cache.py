@@ -21,6 +21,7 @@ from syncguard.model import (
 )
 from syncguard.model.constraints import PlanningProblem
 from syncguard.model.exceptions import BudgetExceeded
+from syncguard.planner import store
 from syncguard.planner.algorithms import planning_problem
 from syncguard.planner.alternatives import OptimalPlans, TooManyPlans, optimal_plans
 from syncguard.planner.oracle import Infeasible, Result, Solution, Unknown, solve
@@ -43,16 +44,26 @@ def solve_once(
     a worker process — ask z3 for τ^0 once instead of once per check. Only final answers are
     kept (an optimal plan, or infeasibility): an answer cut short by a budget depends on the
     budget, not only on the problem. ``canonical`` is :func:`solve`'s (part of the key).
+
+    With a persistent store configured (:mod:`syncguard.planner.store`), final answers are also
+    read from and written to it, so other processes and later runs share them.
     """
     key = (problem, seed, canonical)
     found = _ANSWERS.get(key)
     if found is not None:
         return found
-    result = solve(problem, seed=seed, timeout_ms=timeout_ms, canonical=canonical)
+    disk = store.active()
+    stored = None if disk is None else disk.get(problem, seed=seed, canonical=canonical)
+    if stored is not None:
+        result: Result = stored
+    else:
+        result = solve(problem, seed=seed, timeout_ms=timeout_ms, canonical=canonical)
     if isinstance(result, Infeasible) or (isinstance(result, Solution) and result.optimal):
         if len(_ANSWERS) >= _ANSWERS_MAX:
             _ANSWERS.clear()
         _ANSWERS[key] = result
+        if disk is not None and stored is None:
+            disk.put(problem, result, seed=seed, canonical=canonical)
     return result
 
 
