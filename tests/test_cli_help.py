@@ -28,6 +28,9 @@ OPTIONS: dict[tuple[str, ...], set[str]] = {
     ("render",): {"-o", "--out"},
     ("sweep",): {"--levels", "--seeds", "--first-seed", "--jobs", "--csv", "--png"},
     ("schema",): set(),
+    ("cache",): set(),
+    ("cache", "info"): {"--cache"},
+    ("cache", "clear"): {"--cache"},
 }
 """Every option each command had before its help was rewritten (tests and the README use them)."""
 
@@ -117,6 +120,7 @@ def test_the_command_list_has_one_line_per_command(
         "render",
         "sweep",
         "schema",
+        "cache",
     ]
     assert not [line for line in listed if line.endswith("...")]  # nothing cut short
 

@@ -3,14 +3,13 @@ that plan (:mod:`syncguard.planner.store`: the persistent store of 𝒪's final 
 
 from __future__ import annotations
 
-import enum
 import os
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from syncguard.cli import output
+from syncguard.cli import helptext, output
 from syncguard.cli.common import fail
 from syncguard.cli.exit_codes import OK
 from syncguard.planner import store
@@ -58,43 +57,47 @@ def cache_directory(cache: str | None, no_cache: bool) -> Path | None:
     return Path(env) if env else store.default_directory()
 
 
-class Action(enum.StrEnum):
-    info = "info"
-    clear = "clear"
-
-
-def cache_command(
-    action: Annotated[Action, typer.Argument(metavar="ACTION", show_default=False)],
-    cache: CacheOpt = None,
-) -> None:
-    """Show or empty the planner cache: 𝒪's answers kept on disk by 'verify'.
-
-    An entry is named by the planning problem, the planner's code and the solver's version,
-    so a new syncguard or z3 never reads an old answer; an entry that is corrupt or not an
-    answer to its problem is ignored with a warning. 'info' prints the directory, the number
-    of entries and their size; 'clear' removes them.
-
-    Exit status: 0, or 2 for bad usage.
-    """
+def _store(cache: str | None) -> store.PlanStore:
     if cache is not None:
         directory = cache_directory(cache, False)
     else:  # info and clear speak of the cache even when $SYNCGUARD_NO_CACHE is set
         env = os.environ.get(store.DIR_ENV)
         directory = Path(env) if env else store.default_directory()
     assert directory is not None
-    disk = store.PlanStore(directory)
+    return store.PlanStore(directory)
+
+
+def info(cache: CacheOpt = None) -> None:
+    """Print the planner cache's directory, its number of entries and their size.
+
+    The cache keeps 𝒪's answers on disk for 'verify'. An entry is named by the planning
+    problem, the planner's code and the solver's version, so a new syncguard or z3 never reads
+    an old answer; an entry that is corrupt or not an answer to its problem is ignored with a
+    warning.
+
+    Exit status: 0, or 2 for bad usage.
+    """
+    disk = _store(cache)
+    stats = disk.info()
     out = output.stdout()
-    if action is Action.clear:
-        count = disk.clear()
-        out.print(f"removed {count} entries from {disk.root}", markup=False)
-        raise typer.Exit(OK)
-    info = disk.info()
     out.print(f"planner cache: {disk.root}", markup=False)
     out.print(
-        f"{info.entries} entries, {_size(info.bytes)} (at most {_size(info.max_bytes)})",
+        f"{stats.entries} entries, {_size(stats.bytes)} (at most {_size(stats.max_bytes)})",
         markup=False,
     )
     out.print(f"planner version: {store.planner_version()}", markup=False)
+    raise typer.Exit(OK)
+
+
+def clear(cache: CacheOpt = None) -> None:
+    """Remove every entry of the planner cache (only the cache's own subdirectory of the
+    directory is touched).
+
+    Exit status: 0, or 2 for bad usage.
+    """
+    disk = _store(cache)
+    count = disk.clear()
+    output.stdout().print(f"removed {count} entries from {disk.root}", markup=False)
     raise typer.Exit(OK)
 
 
@@ -108,8 +111,26 @@ def _size(n: int) -> str:
 
 
 def register(app: typer.Typer) -> None:
-    app.command(
-        "cache",
+    """Add the ``cache`` sub-app to ``app``."""
+    sub = typer.Typer(
+        cls=helptext.Group,
+        help="Show or empty the planner cache: 𝒪's answers kept on disk by 'verify'.",
         short_help="Show or empty the planner cache.",
+        epilog="Run 'syncguard cache COMMAND -h' for the options of a command.",
+        no_args_is_help=True,
+        rich_markup_mode=None,
+        context_settings={"help_option_names": ["-h", "--help"]},
+    )
+    sub.command(
+        "info",
+        cls=helptext.Command,
+        short_help="Directory, entries and size of the cache.",
         epilog="Example: syncguard cache info",
-    )(cache_command)
+    )(info)
+    sub.command(
+        "clear",
+        cls=helptext.Command,
+        short_help="Remove every entry of the cache.",
+        epilog="Example: syncguard cache clear --cache .syncguard-cache",
+    )(clear)
+    app.add_typer(sub, name="cache")

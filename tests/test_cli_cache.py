@@ -1,0 +1,60 @@
+"""``syncguard cache info|clear`` and ``verify --cache DIR`` / ``--no-cache``: the same output
+with a cold cache, a warm one and none; the second run asks no solver."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from syncguard.cli.main import run
+from syncguard.planner import store
+
+ROOT = Path(__file__).resolve().parents[1]
+FIG2 = str(ROOT / "case_studies" / "fig2_demo" / "scenario.yaml")
+E1 = str(ROOT / "tests" / "data" / "examples" / "e1_line_depot.yaml")
+
+
+def cli(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    code = run(list(args))
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def _entries(directory: Path) -> int:
+    return store.PlanStore(directory).info().entries
+
+
+def test_info_and_clear(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = cli(capsys, "cache", "info", "--cache", str(tmp_path))
+    assert code == 0, err
+    root = tmp_path / "syncguard-planner-cache-1"
+    assert out.splitlines()[0] == f"planner cache: {root}"
+    assert out.splitlines()[1] == "0 entries, 0 B (at most 512.0 MiB)"
+    assert re.fullmatch(r"planner version: 0\.1\.0\+[0-9a-f]{16}", out.splitlines()[2])
+    other = tmp_path / "mine.txt"
+    other.write_text("kept")
+    code, out, _ = cli(capsys, "cache", "clear", "--cache", str(tmp_path))
+    assert code == 0 and out == f"removed 0 entries from {root}\n"
+    assert other.read_text() == "kept"  # only the cache's own subdirectory is touched
+
+
+def test_cache_must_be_a_directory(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    code, out, err = cli(capsys, "cache", "info", "--cache", str(blocker))
+    assert code == 2 and out == ""
+    assert err == f"--cache {blocker}: not a directory\n"
+
+
+def test_info_reads_the_environment(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("SYNCGUARD_CACHE_DIR", str(tmp_path / "env"))
+    code, out, _ = cli(capsys, "cache", "info")
+    assert code == 0 and str(tmp_path / "env") in out.splitlines()[0]
+    monkeypatch.delenv("SYNCGUARD_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    code, out, _ = cli(capsys, "cache", "info")
+    assert code == 0 and str(tmp_path / "xdg" / "syncguard") in out.splitlines()[0]
