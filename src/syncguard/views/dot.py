@@ -102,15 +102,25 @@ def quote(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
 
 
+class Html(str):
+    """An HTML-like label, written to DOT as it is (``<...>``): built by this package from
+    :func:`html_text`-escaped parts only. Any other string is quoted, whatever it looks like:
+    a scenario's name ``<...>`` must never become markup (graphviz would read attributes,
+    links and images from it)."""
+
+    __slots__ = ()
+
+
 def attr_list(**attrs: str | float | int | None) -> str:
-    """A DOT attribute list ``[key="value", ...]``; ``None`` values are left out, a value
-    ``<...>`` is an HTML-like label; ``""`` without attributes."""
+    """A DOT attribute list ``[key="value", ...]``; ``None`` values are left out, an
+    :class:`Html` value is an HTML-like label, every other value a quoted string; ``""``
+    without attributes."""
     parts = []
     for key, value in attrs.items():
         if value is None:
             continue
-        if isinstance(value, str) and value.startswith("<") and value.endswith(">"):
-            parts.append(f"{key}={value}")  # an HTML-like label
+        if isinstance(value, Html):
+            parts.append(f"{key}=<{value}>")
         else:
             parts.append(f"{key}={quote(str(value))}")
     return "[" + ", ".join(parts) + "]" if parts else ""
@@ -125,6 +135,7 @@ __all__ = [
     "FORMATS",
     "INSTALL_HINT",
     "GraphvizNotFound",
+    "Html",
     "RenderError",
     "attr_list",
     "check_target",

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from syncguard.executor import StepRecord
 from syncguard.model import AgentPlan, JointPlan
 from syncguard.verifier.trace import RunRecord, Trace
-from syncguard.views.dot import attr_list, check_target, html_text, write_graph
+from syncguard.views.dot import Html, attr_list, check_target, html_text, write_graph
 
 PASTELS = (
     "#cfe2f3",
@@ -292,11 +292,11 @@ def _step_node(pv: PlanVersions, j: int, k: int) -> str:
 def _planner_node(cell: Cell, j: int, k: int) -> str:
     """The planner's plan at step ``k``: τ^start, bold when new; ``no plan`` in grey."""
     if cell.note:
-        label = f"<{html_text(cell.note)}>"
+        label = Html(html_text(cell.note))
     elif cell.new:
-        label = f"<<B>{_tau(cell.plan_start)}</B>>"
+        label = Html(f"<B>{_tau(cell.plan_start)}</B>")
     else:
-        label = f'<<FONT COLOR="#777777">{_tau(cell.plan_start)}</FONT>>'
+        label = Html(f'<FONT COLOR="#777777">{_tau(cell.plan_start)}</FONT>')
     attrs = attr_list(
         label=label,
         fillcolor=PASTELS[cell.version % len(PASTELS)] if not cell.note else "#eeeeee",
@@ -316,9 +316,9 @@ def _agent_node(pv: PlanVersions, a: str, node_id: str, j: int, k: int) -> str:
         head = f"<B>v{c.version}</B>"
         if c.n_star is not None:
             head += f' <FONT COLOR="{RECOVERY}">n*={html_text(c.n_star)}</FONT>'
-        label = f"<{head}<BR/>{node}>"
+        label = Html(f"{head}<BR/>{node}")
     else:
-        label = f'<<FONT COLOR="#555555">{node}</FONT>>'
+        label = Html(f'<FONT COLOR="#555555">{node}</FONT>')
     colour = "#333333" if c.new else "#999999"
     if c.origin == "recovery":
         colour = RECOVERY
