@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
-from typing import Literal
 
 import z3
 
-Status = Literal["sat", "unsat", "unknown"]
+from syncguard.encodings.session import Answer, Reader, Status
+
+__all__ = ["Answer", "Status", "Z3Reader", "Z3Session", "z3_version"]
 
 _CHUNK = 32  # digits per evaluated integer of a Reader
 
@@ -27,15 +27,7 @@ def z3_version() -> str:
     return str(z3.get_version_string())
 
 
-@dataclass(frozen=True)
-class Answer:
-    """One query's answer; ``reason`` explains ``unknown``."""
-
-    status: Status
-    reason: str = ""
-
-
-class Reader:
+class Z3Reader(Reader):
     """A compiled read-out for :meth:`Z3Session.read` (opaque outside this module)."""
 
     __slots__ = ("base", "size", "terms")
@@ -145,10 +137,11 @@ class Z3Session:
         text = "".join(f"(declare-const {n} Bool)" for n in names)
         parsed = z3.parse_smt2_string(text + "".join(codes), ctx=self._ctx)
         terms = tuple(parsed[n].arg(1) for n in range(len(codes)))
-        return Reader(terms, base, len(digits))
+        return Z3Reader(terms, base, len(digits))
 
     def read(self, reader: Reader) -> list[int]:
         """The reader's digits in the last model."""
+        assert isinstance(reader, Z3Reader), "a reader of another session"
         if self._model is None:
             raise RuntimeError("no model: the last check was not sat")
         out: list[int] = []

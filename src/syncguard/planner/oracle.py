@@ -6,11 +6,13 @@ Every plan the encodings return is checked by :func:`syncguard.model.constraints
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
-from syncguard.encodings import Unrolling, Z3Session, decode_plan
+from syncguard.encodings import SatSession, Session, Unrolling, Z3Session, decode_plan
 from syncguard.model import InternalError, JointPlan, PlanError, next_nodes
 from syncguard.model.constraints import (
     PlanningProblem,
@@ -66,6 +68,39 @@ class Unknown:
 
 Result = Solution | Infeasible | Unknown
 
+Backend = Literal["z3", "cadical"]
+"""The solver that answers 𝒪's queries: z3 (the default) or CaDiCaL (python-sat). Every query
+is settled by sat/unsat answers alone, so both give the same plans and values."""
+
+SOLVER_VARIABLE = "SYNCGUARD_SOLVER"
+"""The environment variable that chooses the back end when a call names none."""
+
+
+def solver_backend(backend: str | None = None) -> Backend:
+    """The back end to use: ``backend`` if given, else ``$SYNCGUARD_SOLVER``, else z3 (the one
+    place that reads the variable).
+
+    Raises
+    ------
+    ValueError
+        For a name that is no back end.
+    """
+    name = backend if backend is not None else os.environ.get(SOLVER_VARIABLE) or "z3"
+    if name == "z3":
+        return "z3"
+    if name == "cadical":
+        return "cadical"
+    where = "backend" if backend is not None else SOLVER_VARIABLE
+    raise ValueError(f"{where}: unknown solver {name!r} (z3 or cadical)")
+
+
+def new_session(backend: Backend, text: str, seed: int, timeout_ms: int | None) -> Session:
+    """A session of ``backend`` loaded with ``text``."""
+    if backend == "cadical":
+        return SatSession(text, seed=seed, timeout_ms=timeout_ms)
+    # looked up at call time: the tests stand other z3 settings in for Z3Session
+    return Z3Session(text, seed=seed, timeout_ms=timeout_ms)
+
 
 class Clock:
     """What a call of 𝒪 (or a listing of its answers) has cost so far; ``start``: costs
@@ -87,6 +122,7 @@ def solve(
     timeout_ms: int | None = None,
     site_chain: bool = False,
     canonical: bool = True,
+    backend: str | None = None,
 ) -> Result:
     """Run 𝒪 on ``problem``.
 
@@ -116,6 +152,10 @@ def solve(
         plan, whichever z3 finds first — cheaper (the canonical plan costs 1.5–1.8× on a first
         call, benchmarks/RESULTS.md) but which of several optimal plans comes back may depend on
         the z3 release; only benchmarks and tests use it.
+    backend
+        ``"z3"`` or ``"cadical"`` (:data:`Backend`); default: ``$SYNCGUARD_SOLVER``, else z3
+        (:func:`solver_backend`). The canonical plan, the value and ``optimal`` are the same
+        on both; an infeasible problem's conflict may be another unsat core.
 
     Returns
     -------
@@ -126,7 +166,10 @@ def solve(
     ------
     InternalError
         If a decoded plan fails the model's checks (a bug in the encodings).
+    ValueError
+        If ``backend`` (or ``$SYNCGUARD_SOLVER``) names no back end.
     """
+    solver = solver_backend(backend)
     clock = Clock()
     t0 = time.perf_counter()
     unrolling = Unrolling(problem, site_chain=site_chain)
@@ -137,14 +180,16 @@ def solve(
             clock.build += time.perf_counter() - t0
             return Solution(hint, problem.objective, value, True, clock.stats())
     unrolling.build()
-    session = Z3Session(unrolling.text, seed=seed, timeout_ms=timeout_ms)
+    session = new_session(solver, unrolling.text, seed, timeout_ms)
     clock.build += time.perf_counter() - t0
     guards = (*unrolling.site_guards, *unrolling.frozen_guards, *unrolling.sync_guards)
     if canonical:
-        return _solve_canonical(problem, unrolling, session, guards, clock, hint, seed, timeout_ms)
+        return _solve_canonical(
+            problem, unrolling, session, guards, clock, hint, seed, timeout_ms, solver
+        )
     best = hint
     if best is None:
-        failed = _first_answer(problem, session, guards, clock, seed, timeout_ms)
+        failed = _first_answer(problem, session, guards, clock, seed, timeout_ms, solver)
         if failed is not None:
             return failed
         best = _decoded(problem, unrolling, session)
@@ -155,12 +200,13 @@ def solve(
 def _solve_canonical(
     problem: PlanningProblem,
     unrolling: Unrolling,
-    session: Z3Session,
+    session: Session,
     guards: tuple[str, ...],
     clock: Clock,
     hint: JointPlan | None,
     seed: int,
     timeout_ms: int | None,
+    solver: Backend,
 ) -> Result:
     """:func:`solve` with ``canonical``: the objective's optimum, then the tie-break.
 
@@ -191,7 +237,7 @@ def _solve_canonical(
             low = lower
     best = hint
     if best is None:
-        failed = _first_answer(problem, session, guards, clock, seed, timeout_ms)
+        failed = _first_answer(problem, session, guards, clock, seed, timeout_ms, solver)
         if failed is not None:
             return failed
         models.take()
@@ -209,7 +255,7 @@ class _Models:
     energies) instead of printing the whole model; ``nodes[i][t - k]`` is the last taken
     model's node index of agent ``i`` at step ``t``."""
 
-    def __init__(self, problem: PlanningProblem, unrolling: Unrolling, session: Z3Session):
+    def __init__(self, problem: PlanningProblem, unrolling: Unrolling, session: Session):
         self.problem = problem
         self.unrolling = unrolling
         self.session = session
@@ -274,7 +320,7 @@ class _Cut(Exception):
 def _canonical(
     problem: PlanningProblem,
     unrolling: Unrolling,
-    session: Z3Session,
+    session: Session,
     guards: tuple[str, ...],
     clock: Clock,
     models: _Models,
@@ -330,7 +376,7 @@ class _TieBreak:
         self,
         problem: PlanningProblem,
         unrolling: Unrolling,
-        session: Z3Session,
+        session: Session,
         base: tuple[str, ...],
         clock: Clock,
         models: _Models,
@@ -500,7 +546,7 @@ def _objective_value(problem: PlanningProblem, plan: JointPlan) -> int:
 def _minimize(
     problem: PlanningProblem,
     unrolling: Unrolling,
-    session: Z3Session,
+    session: Session,
     guards: tuple[str, ...],
     clock: Clock,
     best: JointPlan,
@@ -549,11 +595,12 @@ def _minimize(
 
 def _first_answer(
     problem: PlanningProblem,
-    session: Z3Session,
+    session: Session,
     guards: tuple[str, ...],
     clock: Clock,
     seed: int,
     timeout_ms: int | None,
+    solver: Backend,
 ) -> Infeasible | Unknown | None:
     """The first check, with no objective bound: ``None`` when a plan exists (the session
     holds its model), else why there is none."""
@@ -561,7 +608,7 @@ def _first_answer(
     if answer == "unknown":
         return Unknown(session.last_reason, clock.stats())
     if answer == "unsat":
-        return _explain(problem, seed, timeout_ms, clock)
+        return _explain(problem, seed, timeout_ms, clock, solver)
     return None
 
 
@@ -576,7 +623,7 @@ def _usable_hint(problem: PlanningProblem) -> JointPlan | None:
     return problem.hint
 
 
-def _check(session: Z3Session, guards: tuple[str, ...], clock: Clock) -> str:
+def _check(session: Session, guards: tuple[str, ...], clock: Clock) -> str:
     t0 = time.perf_counter()
     answer = session.check(guards)
     clock.solve += time.perf_counter() - t0
@@ -584,7 +631,7 @@ def _check(session: Z3Session, guards: tuple[str, ...], clock: Clock) -> str:
     return answer.status
 
 
-def _decoded(problem: PlanningProblem, unrolling: Unrolling, session: Z3Session) -> JointPlan:
+def _decoded(problem: PlanningProblem, unrolling: Unrolling, session: Session) -> JointPlan:
     try:
         plan = decode_plan(unrolling, session.true_variables())
         check_solution(problem, plan)
@@ -594,13 +641,13 @@ def _decoded(problem: PlanningProblem, unrolling: Unrolling, session: Z3Session)
 
 
 def _explain(
-    problem: PlanningProblem, seed: int, timeout_ms: int | None, clock: Clock
+    problem: PlanningProblem, seed: int, timeout_ms: int | None, clock: Clock, solver: Backend
 ) -> Infeasible | Unknown:
     """Rebuild without pinning frozen prefixes into the domains, so every named group is
     removable, and read the unsatisfiable core."""
     t0 = time.perf_counter()
     unrolling = Unrolling(problem, pin_frozen=False).build()
-    session = Z3Session(unrolling.text, seed=seed, timeout_ms=timeout_ms)
+    session = new_session(solver, unrolling.text, seed, timeout_ms)
     clock.build += time.perf_counter() - t0
     guards = (*unrolling.site_guards, *unrolling.frozen_guards, *unrolling.sync_guards)
     answer = _check(session, guards, clock)

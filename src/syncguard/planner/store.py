@@ -13,7 +13,7 @@ code that computes it and the solver are the same. An entry's name is the SHA-25
 - the *planner's version*: syncguard's version and a digest of the source of every module
   the answer depends on (``model``, ``encodings``, ``planner``), so a change of the code is a
   new key and never a stale answer,
-- the solver's version (z3's).
+- the solver's back end and version (z3's, or python-sat's for CaDiCaL).
 
 Only final answers are stored (an optimal plan, or infeasibility), as in the per-process cache.
 An entry is never trusted blindly: it must parse, carry its own key, the store's format and a
@@ -48,10 +48,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from syncguard.encodings import z3_version
+from syncguard.encodings import pysat_version, z3_version
 from syncguard.model import AgentState, JointPlan, Mission, PlanError
 from syncguard.model.constraints import PlanningProblem, check_solution, objective_value
-from syncguard.planner.oracle import Infeasible, Solution, SolveStats
+from syncguard.planner.oracle import Infeasible, Solution, SolveStats, solver_backend
 
 FORMAT = "syncguard-planner-cache/1"
 """The format of an entry; the directory of the entries is named after it."""
@@ -149,11 +149,17 @@ def problem_text(problem: PlanningProblem) -> str:
     return json.dumps(_canon(problem), sort_keys=True, separators=(",", ":"), ensure_ascii=False)
 
 
+def solver_version() -> str:
+    """The back end that answers (``$SYNCGUARD_SOLVER``) and its version: plans are the same
+    on every back end, but an infeasible problem's explanation may name another core."""
+    backend = solver_backend()
+    return f"z3 {z3_version()}" if backend == "z3" else f"{backend} pysat {pysat_version()}"
+
+
 def entry_key(problem: PlanningProblem, *, seed: int, canonical: bool) -> str:
     """The name of ``problem``'s entry (hex SHA-256)."""
     head = json.dumps(
-        [FORMAT, planner_version(), f"z3 {z3_version()}", seed, canonical],
-        separators=(",", ":"),
+        [FORMAT, planner_version(), solver_version(), seed, canonical], separators=(",", ":")
     )
     return hashlib.sha256(f"{head}\n{problem_text(problem)}".encode()).hexdigest()
 
@@ -416,5 +422,6 @@ __all__ = [
     "entry_key",
     "planner_version",
     "problem_text",
+    "solver_version",
     "using",
 ]
