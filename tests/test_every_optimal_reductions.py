@@ -8,8 +8,9 @@ no verdict: with them and without them, the same status on random tiny scenarios
   replan fails (``syncguard.planner.cache.free_tail_agents``).
 
 Turned off here by replacing the functions that define them (every state its own key; no free
-agent). A further test keeps :func:`merge_key` complete: every field of a run state but its
-records is part of it.
+agent). A further test keeps :func:`merge_key` complete: what the executor reads of every field
+of a run state is part of it (the aborts and the records aside: the records' part is
+``judged_part``), and what it no longer reads is not.
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from syncguard.executor import ExecState, Executor
+from syncguard.executor import Abort, ExecState, Executor
+from syncguard.model import DisturbanceEvent
 from syncguard.planner import CachingPlanner
 from syncguard.planner.cache import free_tail_agents
 from syncguard.scenario import load_scenario
@@ -101,32 +103,45 @@ def test_reductions_change_no_verdict(data: st.DataObject) -> None:
     assert all(a == b for a, b in decided), (with_reductions, without)
 
 
-def test_merge_key_reads_every_field_of_a_run_state_but_its_records() -> None:
-    keyed = {
+def test_merge_key_reads_what_the_executor_reads_of_a_run_state() -> None:
+    read = {
         "step",
-        "realized",
+        "realized",  # the last joint state
         "eigen",
         "beliefs",
         "plan",
         "lost",
         "last_sync",
-        "visits",
+        "visits",  # those since each agent's last sync (its next upload)
         "confirmed",
-        "events",
-        "aborts",
+        "events",  # how many
         "finished",
     }
-    assert {f.name for f in dataclasses.fields(ExecState)} == keyed | {"records"}
+    unread = {"aborts", "records"}  # the outcome's and the trace's; records: judged_part
+    assert {f.name for f in dataclasses.fields(ExecState)} == read | unread
     sc = load_scenario(ROOT / "tests/data/examples/e1_line_depot.yaml")
     executor = Executor(sc.mission, CachingPlanner(sc.mission))
     root = executor.init()
     spec = PropertySpec("sync", agent="U", plans="every-optimal")
-    for name in keyed:  # a change of any field changes the key
-        value = getattr(root, name)
-        changed = dataclasses.replace(root, **{name: _other(value)})
-        assert search.merge_key(sc.mission, spec, changed) != search.merge_key(
-            sc.mission, spec, root
-        ), name
+
+    def key(state: ExecState) -> object:
+        return search.merge_key(sc.mission, spec, state)
+
+    after_sync = {"visits": (*root.visits, (1, "U", "east"))}  # U last synced at step 0
+    for name in read:  # a change of what is read of any field changes the key
+        value = after_sync.get(name, _other(getattr(root, name)))
+        assert key(dataclasses.replace(root, **{name: value})) != key(root), name
+    one = executor.step(root)
+    event = DisturbanceEvent(1, "U", None, 0)
+    unchanged = {  # what nothing reads any more: the key stays
+        "aborts": (Abort(1, "U", "lost"),),
+        "realized": (_other(one.realized[0]), one.realized[-1]),
+        "visits": (*one.visits, (0, "U", "east")),  # before U's last sync
+        "events": (dataclasses.replace(event, to="n0"),),
+    }
+    base = dataclasses.replace(one, events=(event,))
+    for name, value in unchanged.items():
+        assert key(dataclasses.replace(base, **{name: value})) == key(base), name
 
 
 def _other(value: object) -> object:

@@ -169,7 +169,7 @@ def _search_coverage(counts: SearchCounts, planner: CachingPlanner, spec: Proper
         cache_hits=planner.hits,
         choice_points=counts.choice_points if every else None,
         choices=counts.choices if every else None,
-        merged=counts.merged if every else None,
+        merged=counts.merged,
     )
 
 
@@ -190,9 +190,11 @@ def _check_search(
         executor = Executor(mission, planner)
         return _violated(ctx, scenario, mission, executor, found.state, violation, cov)
     if counts.holds:
+        # a merged state's runs are covered by the equivalent state explored before it
+        merged = f"; {counts.merged} states merged with equivalent ones" if counts.merged else ""
         reason = (
             f"no run violates it ({counts.runs} runs covered, {counts.excluded} "
-            "excluded by the hypothesis)"
+            f"excluded by the hypothesis{merged})"
         )
         return Verdict(ctx, "holds", reason, cov)
     reason = "the hypothesis admits no run" if counts.excluded else "no run reaches the conclusion"

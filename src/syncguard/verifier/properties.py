@@ -254,7 +254,7 @@ def plan_facts(
     """What :func:`judge` reads from the plan made at ``from`` (``sites`` being ``Ξ_from``):
     ``k*`` of the property's agent, ``(k', X̂')``, ``(i_max, k*, k')``. Two runs that agree on
     these, and on the rest :func:`judged_part` keeps, are judged alike whatever else their
-    plans say (the search of ``plans: every-optimal`` merges them)."""
+    plans say (the search merges them)."""
     if plan is None:
         return None
     f = spec.from_step
@@ -271,26 +271,43 @@ def plan_facts(
 
 
 def judged_part(mission: Mission, spec: PropertySpec, records: Sequence[StepRecord]) -> object:
-    """Everything of ``records`` that :func:`judge` reads, now or once the run goes on: the
-    plan facts at ``from`` (:func:`plan_facts`), ``Ξ_from``, and per step the realized joint
-    state, the synced agents, the recoveries' ``n*``, the unrecoverable and the lost agents.
-    Not the plans, eigen plans, beliefs or recovery paths themselves."""
+    """What :func:`judge` reads of ``records`` once the run goes on from a step it leaves
+    pending: the plan facts at ``from`` (:func:`plan_facts`; whether there is a plan) and
+    ``Ξ_from``, and for the theorems the sites of ``Ξ_from`` visited so far. Nothing before
+    ``from`` (the conclusions and hypotheses speak of ``[from, H]``; who is lost is the run
+    state's, which the caller keys on). Of the steps since ``from`` nothing else: a pending
+    judgement has found every disturbance so far recoverable within its bound, and the
+    steps a conclusion names (``k*``, ``k'``) are still to come. With the number of records
+    (the step), this and the run state decide every later judgement; a judgement already
+    made (not pending) is the caller's to compare."""
     f = spec.from_step
-    at_from = None
-    if len(records) > f:
-        base = records[f]
-        at_from = (plan_facts(mission, spec, base.plan, base.working_set), base.working_set)
-    steps = tuple(
-        (
-            r.realized,
-            r.synced,
-            tuple((x.agent, x.n_star) for x in r.recoveries),
-            r.unrecoverable,
-            r.lost,
-        )
-        for r in records
-    )
-    return at_from, steps
+    if len(records) <= f:
+        return None
+    base = records[f]
+    facts = plan_facts(mission, spec, base.plan, base.working_set)
+    visited = None
+    if spec.name in ("theorem1", "theorem2"):
+        visited = _visited_sites(mission, records, base.working_set, f)
+    return base.plan is None, facts, base.working_set, visited
+
+
+def _visited_sites(
+    mission: Mission, records: Sequence[StepRecord], sites: tuple[str, ...], first: int
+) -> tuple[str, ...]:
+    """The sites of ``sites`` that :func:`_visited` finds visited at a step ``>= first``, in
+    one pass over ``records``."""
+    left = [mission.site(s) for s in sites]
+    done: set[str] = set()
+    lost_before: set[str] = set()
+    for r in records:
+        if r.step >= first and len(done) < len(left):
+            out = lost_before | {a.agent for a in r.lost if a.agent and a.agent not in r.synced}
+            for agent, x in zip(mission.agents, r.realized, strict=True):
+                if agent.name in out:
+                    continue
+                done.update(s.id for s in left if s.satisfied_by(agent.kind, x.node))
+        lost_before.update(a.agent for a in r.lost if a.agent)
+    return tuple(s for s in sites if s in done)
 
 
 def _judge_theorem(

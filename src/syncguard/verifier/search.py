@@ -5,14 +5,17 @@ immutable states, so a branch costs only its own steps), sequences with fewer ev
 (a counterexample found has as few disturbances as possible), and every planner call is cached
 by its planning problem (𝒪 is a function of the problem), so branches that reach the same
 question ask the solver once. A branch stops as soon as the property's judgement is decided:
-the events of later steps cannot change it, so stopping early loses no coverage.
+the events of later steps cannot change it, so stopping early loses no coverage. A state with
+the key of one already explored (the same future, judged alike: :func:`merge_key`) is not
+explored again, whichever choices or disturbances led to it, and a pass of ``n`` events starts
+from the prefixes the lower passes left instead of walking them again.
 """
 
 from __future__ import annotations
 
 import itertools
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 
 from syncguard.executor import ExecState, Executor
@@ -40,8 +43,8 @@ class SearchCounts:
     choices: int = 0
     """``plans: every-optimal``: the branches taken at those steps, all together."""
     merged: int = 0
-    """``plans: every-optimal``: states not explored again because an equivalent one was (the
-    same run state and the same judged part of the records; see :func:`merge_key`)."""
+    """States not explored again because an equivalent one was (the same key, see
+    :func:`merge_key`, and the same judgement)."""
 
     def branched(self, branches: int) -> None:
         if branches > 1:
@@ -77,13 +80,14 @@ class Found:
 
 
 def event_combinations(
-    executor: Executor, state: ExecState, budget: int
+    executor: Executor, state: ExecState, budget: int, *, least: int = 1
 ) -> Iterator[tuple[DisturbanceEvent, ...]]:
-    """Every set of events the envelope allows at the next step, with at most ``budget``
-    events, in a fixed order (agents in scenario order, options in envelope order)."""
+    """Every set of events the envelope allows at the next step, with ``least`` to ``budget``
+    events, in a fixed order (fewer events first, agents in scenario order, options in
+    envelope order)."""
     options = executor.disturbance_options(state)
     agents = list(options)
-    for size in range(1, min(budget, len(agents)) + 1):
+    for size in range(max(least, 1), min(budget, len(agents)) + 1):
         for chosen in itertools.combinations(agents, size):
             for combo in itertools.product(*(options[a] for a in chosen)):
                 yield tuple(combo)
@@ -100,6 +104,14 @@ def explore(
     """Explore every run of ``mission`` (disturbance sequences of the envelope, or only the
     undisturbed run when ``spec`` assumes perfect execution) and judge each.
 
+    The runs are explored in passes of exactly 0, 1, …, ``max_events`` events, each pass in
+    the depth-first order of the tree of all sequences (at a state: no event first, then the
+    combinations of :func:`event_combinations`), so the first violating run found has the
+    fewest events and is the first such run in that order. A pass does not walk the states
+    of the lower passes again: it starts from the prefix tree they left (:class:`_Prefix`),
+    the states at which events can still be placed. A state whose key (:func:`merge_key`,
+    and its judgement) equals that of one already explored is not explored again.
+
     Returns
     -------
     (Found | None, SearchCounts)
@@ -110,40 +122,50 @@ def explore(
     BudgetExceeded
         When ``deadline`` (a ``time.monotonic()`` value) passes.
     """
-    executor = Executor(mission, planner)
-    coverage = SearchCounts()
+    search = _Search(Executor(mission, planner), spec, deadline, on_progress)
     every = spec.plans == "every-optimal"
-    roots = executor.init_branches() if every else (executor.init(),)
+    roots = search.executor.init_branches() if every else (search.executor.init(),)
     env = mission.envelope
     max_events = env.max_events if (env is not None and spec.disturbed) else 0
-    for exact in range(max_events + 1):
-        if exact == 0:
-            coverage.branched(len(roots))
-        found = _explore_exactly(executor, spec, roots, exact, coverage, deadline, on_progress)
-        if found is not None:
-            return found, coverage
-    return None, coverage
+    search.coverage.branched(len(roots))
+    forest = search.walk(roots, 0, collect=max_events > 0)
+    for exact in range(1, max_events + 1):
+        if search.found is not None:
+            break
+        forest = search.extend(forest, exact, collect=exact < max_events)
+    return search.found, search.coverage
 
 
 def merge_key(mission: Mission, spec: PropertySpec, state: ExecState) -> object:
-    """Two states with equal keys have the same future (the executor reads every field of a
-    run state but its records) and every extension of their runs is judged alike (the
-    records agree on :func:`~syncguard.verifier.properties.judged_part`): exploring one is
-    exploring both. Choices that differ only in what nothing reads any more (a plan the
-    planner replaced, an eigen plan a new plan overwrote, a recovery path's inner states once
-    passed) meet here."""
+    """Two states with equal keys have the same future and every extension of their runs is
+    judged alike: exploring one is exploring both. The key holds exactly what the executor
+    reads of a run state — the last realized joint state (not the earlier ones), the eigen
+    plans, beliefs, the planner's plan, lost agents, last syncs, the sites each agent visited
+    since its last sync (what its next upload lists; earlier visits are read only by the
+    outcome), confirmed sites, the *number* of events used (``max_events``; the one event per
+    agent and step rule only sees this step's events), and whether the run is over — and of
+    its records what the property reads once the run goes on (:func:`~syncguard.verifier.
+    properties.judged_part`). Not the aborts, the events themselves, or the records, which
+    only the trace of a found run shows: that trace comes from the state found, which is
+    always the first of its key. So choices and disturbance sequences that differ only in
+    what nothing reads any more (a plan the planner replaced, an eigen plan a new plan
+    overwrote, a recovery path once walked, a disturbance once recovered from) meet here."""
+    since_sync = frozenset(
+        (agent, site)
+        for step, agent, site in state.visits
+        if step > state.last_sync[mission.index(agent)]
+    )
     fields = (
         state.step,
-        state.realized,
+        state.realized[-1],
         state.eigen,
         state.beliefs,
         state.plan,
         state.lost,
         state.last_sync,
-        state.visits,
+        since_sync,
         state.confirmed,
-        state.events,
-        state.aborts,
+        len(state.events),
         state.finished,
     )
     return fields, judged_part(mission, spec, state.records)
@@ -168,68 +190,120 @@ def successors(
     return out
 
 
-def _explore_exactly(
-    executor: Executor,
-    spec: PropertySpec,
-    roots: tuple[ExecState, ...],
-    exact: int,
-    coverage: SearchCounts,
-    deadline: float | None,
-    on_progress: Callable[[SearchCounts], None] | None,
-) -> Found | None:
-    """Depth-first over runs with exactly ``exact`` disturbance events."""
-    mission = executor.mission
-    every = spec.plans == "every-optimal"
-    # a branch point is counted once, in the pass of the events it has (its own pass)
-    stack: list[ExecState] = list(reversed(roots))
-    seen: set[object] = set()
-    while stack:
-        state = stack.pop()
-        if every:
-            key = merge_key(mission, spec, state)
-            if key in seen:
-                if len(state.events) == exact:
-                    coverage.merged += 1
-                continue
-            seen.add(key)
-        coverage.states += 1
-        if deadline is not None and time.monotonic() > deadline:
-            raise BudgetExceeded("time budget exhausted")
-        if on_progress is not None and coverage.states % 64 == 0:
-            on_progress(coverage)
+@dataclass
+class _Prefix:
+    """A state explored in an earlier pass at which the next pass can still place events
+    (pending, and enough steps of the envelope left: :func:`_can_still_place`), with the
+    states of that kind below it in depth-first order: what the next pass needs of the lower
+    passes' trees to hang its new events on."""
+
+    state: ExecState
+    below: list[_Prefix]
+
+
+class _Search:
+    """The state of one :func:`explore`: the counts, the keys seen, the violation found."""
+
+    def __init__(
+        self,
+        executor: Executor,
+        spec: PropertySpec,
+        deadline: float | None,
+        on_progress: Callable[[SearchCounts], None] | None,
+    ) -> None:
+        self.executor = executor
+        self.mission = executor.mission
+        self.spec = spec
+        self.every = spec.plans == "every-optimal"
+        self.deadline = deadline
+        self.on_progress = on_progress
+        self.coverage = SearchCounts()
+        self.found: Found | None = None
+        # the key holds the number of events, so keys of different passes never meet
+        self.seen: set[object] = set()
+
+    def extend(self, forest: list[_Prefix], exact: int, *, collect: bool) -> list[_Prefix]:
+        """Pass ``exact``: below every prefix state, depth first, the combinations that bring
+        its events to exactly ``exact``. In the tree of all sequences a state's combinations
+        of that size are its last children, so they come after everything below its other
+        children; they are computed when the state is reached (preorder), as a walk of the
+        whole tree would, so a planning call that raises does so at the same point."""
+        out: list[_Prefix] = []
+        for node in forest:
+            kept = self._extend(node, exact, collect)
+            if self.found is not None:
+                return []
+            if kept is not None:
+                out.append(kept)
+        return out
+
+    def _extend(self, node: _Prefix, exact: int, collect: bool) -> _Prefix | None:
+        state = node.state
         used = len(state.events)
-        verdict = judge(mission, spec, state.records, final=state.finished)
-        if verdict == PENDING and state.finished:
-            raise AssertionError("a finished run must be judged")
-        if verdict != PENDING or state.finished:
-            if used != exact:
-                continue  # counted in the pass with its own number of events
-            coverage.runs += 1
-            coverage.sequences_by_events[exact] = coverage.sequences_by_events.get(exact, 0) + 1
-            if verdict.kind == "excluded":
-                coverage.excluded += 1
-            elif verdict.kind == "vacuous":
-                coverage.vacuous += 1
-            elif verdict.kind == "satisfied":
-                coverage.holds += 1
-            else:
-                return Found(state, verdict, state.events)
-            continue
-        remaining = exact - used
-        if remaining and not _can_still_place(mission, state, remaining):
-            continue  # not enough steps left in the envelope for the events still owed
-        children: list[ExecState] = []
-        if remaining:
-            for combo in event_combinations(executor, state, remaining):
-                try:
-                    after = successors(executor, state, combo, every=every, counts=coverage)
-                except DisturbanceError:
-                    continue  # this combination cannot happen (e.g. it disables a step)
-                children.extend(after)
-        mine = coverage if used == exact else None
-        children[:0] = successors(executor, state, (), every=every, counts=mine)
-        stack.extend(reversed(children))
-    return None
+        owed = exact - used
+        seeds: list[ExecState] = []
+        for combo in event_combinations(self.executor, state, owed, least=owed):
+            try:
+                after = successors(
+                    self.executor, state, combo, every=self.every, counts=self.coverage
+                )
+            except DisturbanceError:
+                continue  # this combination cannot happen (e.g. it disables a step)
+            seeds.extend(after)
+        below = self.extend(node.below, exact, collect=collect)
+        if self.found is not None:
+            return None
+        below += self.walk(seeds, exact, collect=collect)
+        # a state that cannot place one more event has no descendant that can
+        if collect and _can_still_place(self.mission, state, exact + 1 - used):
+            return _Prefix(state, below)
+        return None
+
+    def walk(self, seeds: Sequence[ExecState], exact: int, *, collect: bool) -> list[_Prefix]:
+        """Depth-first from ``seeds`` (states with ``exact`` events) with no further event:
+        judge and count every run; the prefix tree of the states where a later pass can
+        place an event (``collect``)."""
+        mission, spec, coverage = self.mission, self.spec, self.coverage
+        top: list[_Prefix] = []
+        stack: list[tuple[ExecState, list[_Prefix] | None]] = [
+            (s, top if collect else None) for s in reversed(seeds)
+        ]
+        while stack:
+            state, parent = stack.pop()
+            verdict = judge(mission, spec, state.records, final=state.finished)
+            key = (merge_key(mission, spec, state), verdict.kind)
+            if key in self.seen:
+                coverage.merged += 1
+                continue
+            self.seen.add(key)
+            coverage.states += 1
+            if self.deadline is not None and time.monotonic() > self.deadline:
+                raise BudgetExceeded("time budget exhausted")
+            if self.on_progress is not None and coverage.states % 64 == 0:
+                self.on_progress(coverage)
+            if verdict == PENDING and state.finished:
+                raise AssertionError("a finished run must be judged")
+            if verdict != PENDING or state.finished:
+                coverage.runs += 1
+                by_events = coverage.sequences_by_events
+                by_events[exact] = by_events.get(exact, 0) + 1
+                if verdict.kind == "excluded":
+                    coverage.excluded += 1
+                elif verdict.kind == "vacuous":
+                    coverage.vacuous += 1
+                elif verdict.kind == "satisfied":
+                    coverage.holds += 1
+                else:
+                    self.found = Found(state, verdict, state.events)
+                    return []
+                continue
+            below: list[_Prefix] | None = None
+            if parent is not None and _can_still_place(mission, state, 1):
+                below = []
+                parent.append(_Prefix(state, below))
+            after = successors(self.executor, state, (), every=self.every, counts=coverage)
+            stack.extend((s, below) for s in reversed(after))
+        return top
 
 
 def _can_still_place(mission: Mission, state: ExecState, remaining: int) -> bool:
