@@ -1,16 +1,15 @@
 """``syncguard verify FILE...``: check properties, write counterexample traces, report.
 
-Each check runs in a worker process (:mod:`syncguard.verifier.isolate`), so ``--timeout`` is a
-hard stop and Ctrl-C exits 130 at once. See ``docs/verify.md`` for the exit-code rules.
+Each check runs in one of ``--jobs`` worker processes (:mod:`syncguard.verifier.isolate`), so
+``--timeout`` is a hard stop and Ctrl-C exits 130 at once; the results are reported in job order,
+so the output does not depend on ``--jobs``. See ``docs/verify.md`` for the exit-code rules.
 """
 
 from __future__ import annotations
 
 import json
 import sys
-import time
 from collections import Counter
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 from enum import StrEnum
 from pathlib import Path, PurePath
@@ -26,7 +25,7 @@ from syncguard.model.exceptions import Problem, ScenarioError
 from syncguard.model.properties import NEEDS_AGENT, TAKES_NO_AGENT, is_property_name
 from syncguard.scenario import CheckEntry, Scenario, load_scenario
 from syncguard.verifier import PROPERTIES, PropertySpec, Verdict
-from syncguard.verifier.isolate import CheckFailure, IsolatedChecker, Task
+from syncguard.verifier.isolate import CheckFailure, CheckPool, Done, Task, available_cpus
 from syncguard.verifier.report import (
     CheckResult,
     FileResult,
@@ -35,7 +34,7 @@ from syncguard.verifier.report import (
     sarif_report,
 )
 from syncguard.verifier.trace import Trace
-from syncguard.views.progress import progress_bar
+from syncguard.views.progress import ProgressBar, progress_bar
 from syncguard.views.verify_text import text_report
 
 
@@ -86,7 +85,7 @@ def _usage(message: str) -> typer.Exit:
     return typer.Exit(BAD_INPUT)
 
 
-def _options(prop: str | None, agent: str | None, timeout: float | None) -> None:
+def _options(prop: str | None, agent: str | None, timeout: float | None, jobs: int | None) -> None:
     if prop is not None and prop not in PROPERTIES:
         raise _usage(f"--property: unknown property {prop!r} (one of: {', '.join(PROPERTIES)})")
     if prop is None and agent is not None:
@@ -97,6 +96,8 @@ def _options(prop: str | None, agent: str | None, timeout: float | None) -> None
         raise _usage(f"--property {prop} takes no --agent")
     if timeout is not None and not timeout > 0:
         raise _usage(f"--timeout: must be a positive number of seconds, not {timeout:g}")
+    if jobs is not None and jobs < 1:
+        raise _usage(f"--jobs ({JOBS_ENV}): must be at least 1, not {jobs}")
 
 
 def _jobs(
@@ -131,6 +132,7 @@ Examples:
   syncguard verify *.yaml --property sync --agent A1
   syncguard verify scenario.yaml --plans every-optimal
   syncguard verify *.yaml --format junit > junit.xml
+  syncguard verify *.yaml --jobs 2
 """
 
 FilesArg = Annotated[
@@ -199,6 +201,22 @@ TimeoutOpt = Annotated[
     ),
 ]
 
+JOBS_ENV = "SYNCGUARD_JOBS"
+"""Environment variable giving ``--jobs`` when the option is not on the command line."""
+
+JobsOpt = Annotated[
+    int | None,
+    typer.Option(
+        "--jobs",
+        metavar="N",
+        envvar=JOBS_ENV,
+        show_envvar=True,
+        help="Run up to N checks at once, each in its own worker process. The report is the "
+        "same whatever N; --timeout applies to each check.",
+        show_default="the CPUs available",
+    ),
+]
+
 
 def verify(
     files: FilesArg,
@@ -208,6 +226,7 @@ def verify(
     fmt: FormatOpt = Format.text,
     out_dir: OutDirOpt = "syncguard-traces",
     timeout: TimeoutOpt = None,
+    jobs: JobsOpt = None,
 ) -> None:
     """Check the properties of scenario files and report the verdicts.
 
@@ -218,10 +237,11 @@ def verify(
     if one differs or is violated; 3 if the rest is fine but some verdict is unknown; 2 for bad
     input; 4 for an internal error; 130 when interrupted.
     """
-    _options(prop, agent, timeout)
+    _options(prop, agent, timeout, jobs)
     err = output.stderr()
     inputs = [_load(err, i, path, prop, agent, plans) for i, path in enumerate(files)]
-    results = _check_all(files, inputs, timeout, Path(out_dir))
+    workers = available_cpus() if jobs is None else jobs
+    results = _check_all(files, inputs, timeout, Path(out_dir), workers)
     file_results = [
         f.file_result(path, checks) for path, f, checks in zip(files, inputs, results, strict=True)
     ]
@@ -267,75 +287,118 @@ def _load(
 
 
 def _check_all(
-    files: list[str], inputs: list[_Input], timeout: float | None, traces: Path
+    files: list[str], inputs: list[_Input], timeout: float | None, traces: Path, workers: int
 ) -> list[list[CheckResult]]:
-    """Run every job in the worker, in order, writing traces to ``traces``; the results by
-    file."""
+    """Run every job in up to ``workers`` worker processes, writing traces to ``traces``; the
+    results by file, in job order. Ctrl-C exits 130 at once."""
     jobs = [job for f in inputs for job in f.jobs]
     labels = file_labels(files)
-    results: list[list[CheckResult]] = [[] for _ in files]
-    with progress_bar(output.stderr(), "verify", len(jobs)) as bar, IsolatedChecker() as checker:
-        for job in jobs:
-            scenario = inputs[job.file].scenario
-            assert scenario is not None
-            what = f"{files[job.file]}: {job.entry.spec.label()}"
+    work = []
+    for job in jobs:
+        scenario = inputs[job.file].scenario
+        assert scenario is not None
+        work.append((scenario, Task(scenario.path, scenario.sha256, job.entry, timeout)))
+    checked: list[CheckResult | None] = [None] * len(jobs)
+    told = 0  # the results whose failures have been said on stderr: a prefix of the jobs
+    pool = CheckPool(max(1, min(workers, len(jobs))))  # no more workers than checks
 
-            def show(runs: int, states: int, what: str = what) -> None:
-                bar.describe(f"{what} ({runs} runs, {states} states)")
+    with progress_bar(output.stderr(), "verify", len(jobs)) as bar, pool:
+        shown = _InFlight(bar, [files[j.file] for j in jobs], [j.entry.spec.label() for j in jobs])
 
-            bar.describe(what)
-            outcome = _check(checker, scenario, job, timeout, show)
+        def done(d: Done) -> None:
+            nonlocal told
+            job = jobs[d.index]
+            outcome = d.outcome
+            if not isinstance(outcome, CheckFailure):
+                outcome = replace(outcome, seconds=d.seconds)  # the time a person waited
             trace_name = f"{labels[job.file]}.{job.index}.{job.entry.spec.name}.trace.json"
-            results[job.file].append(_result(files[job.file], job, outcome, traces, trace_name))
-            bar.advance()
+            # the trace is written now, so Ctrl-C keeps every finished check's trace ...
+            checked[d.index] = _result(files[job.file], job, outcome, traces, trace_name)
+            shown.finish(d.index)
+            # ... but failures are said in job order, as the report lists them
+            while told < len(checked) and (result := checked[told]) is not None:
+                if result.failure is not None:
+                    _say_failure(result)
+                told += 1
+
+        try:
+            pool.run_all(work, on_start=shown.start, on_progress=shown.progress, on_done=done)
+        except KeyboardInterrupt:
+            # every worker is already killed; say so, and report nothing as a verdict
+            output.stderr().print("interrupted", markup=False)
+            raise typer.Exit(INTERRUPTED) from None
+    results: list[list[CheckResult]] = [[] for _ in files]
+    for job, result in zip(jobs, checked, strict=True):
+        assert result is not None
+        results[job.file].append(result)
     return results
 
 
-def _check(
-    checker: IsolatedChecker,
-    scenario: Scenario,
-    job: Job,
-    timeout: float | None,
-    show: Callable[[int, int], None],
-) -> Verdict | CheckFailure:
-    """Run one job; Ctrl-C exits 130 at once."""
-    task = Task(scenario.path, scenario.sha256, job.entry, timeout)
-    started = time.monotonic()
-    try:
-        outcome = checker.run(scenario, task, show)
-    except KeyboardInterrupt:
-        # the worker is already killed; say so, and report nothing as a verdict
-        output.stderr().print("interrupted", markup=False)
-        raise typer.Exit(INTERRUPTED) from None
-    if isinstance(outcome, CheckFailure):
-        return outcome
-    return replace(outcome, seconds=time.monotonic() - started)  # the time a person waited
+class _InFlight:
+    """The progress bar's description: the checks in flight, in job order, each with the runs
+    and states it has covered so far (the bar itself counts the finished checks); a file is
+    named once for its checks in flight one after another."""
+
+    def __init__(self, bar: ProgressBar, files: list[str], labels: list[str]) -> None:
+        self._bar = bar
+        self._files = files
+        self._labels = labels
+        self._running: dict[int, str] = {}
+
+    def start(self, index: int) -> None:
+        """Check ``index`` was given a worker."""
+        self._running[index] = self._labels[index]
+        self._show()
+
+    def progress(self, index: int, runs: int, states: int) -> None:
+        """Check ``index`` has covered ``runs`` runs and ``states`` states."""
+        self._running[index] = f"{self._labels[index]} ({runs} runs, {states} states)"
+        self._show()
+
+    def finish(self, index: int) -> None:
+        """Check ``index`` is done."""
+        self._running.pop(index, None)
+        self._bar.advance()
+        if self._running:
+            self._show()
+
+    def _show(self) -> None:
+        parts, last = [], None
+        for i in sorted(self._running):
+            file = self._files[i]
+            parts.append(self._running[i] if file == last else f"{file}: {self._running[i]}")
+            last = file
+        self._bar.describe("; ".join(parts))
 
 
 def _result(
     path: str, job: Job, outcome: Verdict | CheckFailure, traces: Path, trace_name: str
 ) -> CheckResult:
-    """The result of a job: a verdict's trace written to ``traces / trace_name``, a failure
-    said on standard error."""
+    """The result of a job, with a verdict's trace written to ``traces / trace_name``."""
     result = CheckResult(
         file=path,
         index=job.index,
         entry=job.entry,
     )
     if isinstance(outcome, CheckFailure):
-        output.stderr().print(
-            f"syncguard: internal error while checking {path}: {job.entry.spec.label()}: "
-            f"{outcome.message}\n"
-            "This is a bug in syncguard; please report it with the command line and "
-            "the input files.",
-            markup=False,
-        )
         return replace(result, failure=outcome)
     if outcome.trace is None:
         return replace(result, verdict=outcome)
     trace_path = str(traces / trace_name)
     _write_trace(traces, trace_path, outcome.trace)
     return replace(result, verdict=outcome, trace_path=trace_path)
+
+
+def _say_failure(result: CheckResult) -> None:
+    """Say on standard error that the check of ``result`` failed: a bug."""
+    assert result.failure is not None
+    output.stderr().print(
+        f"syncguard: internal error while checking {result.file}: "
+        f"{result.entry.spec.label()}: {result.failure.message}\n"
+        "This is a bug in syncguard; please report it with the command line and "
+        "the input files.",
+        markup=False,
+    )
 
 
 def _write_trace(directory: Path, path: str, trace: Trace) -> None:

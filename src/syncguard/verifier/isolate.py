@@ -1,19 +1,20 @@
-"""Checks run in a child process, so a budget is a hard stop and Ctrl-C is prompt.
+"""Checks run in child processes, so a budget is a hard stop and Ctrl-C is prompt.
 
 z3 can overrun its own timeouts, and a long solver call does not return to Python to notice
-a ``KeyboardInterrupt``. :class:`IsolatedChecker` therefore runs each
-:func:`~syncguard.verifier.check` in a worker process (``multiprocessing``, spawn context:
-nothing of the parent's state is inherited), waits for it with a deadline, and kills the
-worker when the deadline passes (the verdict is then ``unknown``, "budget of S s exhausted")
-or when the parent is interrupted (the ``KeyboardInterrupt`` is re-raised after the kill,
-never turned into a verdict). A killed worker is replaced by a fresh one for the next check;
-one that survives is reused, so a scenario is loaded once per worker and the import of z3 is
-paid once.
+a ``KeyboardInterrupt``. :class:`CheckPool` therefore runs each
+:func:`~syncguard.verifier.check` in one of N worker processes (``multiprocessing``, spawn
+context: nothing of the parent's state is inherited), waits for them with deadlines in one
+event loop of the calling thread, and kills a worker when its check's deadline passes (the
+verdict is then ``unknown``, "budget of S s exhausted") or every worker when the parent is
+interrupted (the ``KeyboardInterrupt`` is re-raised after the kills, never turned into a
+verdict). A killed worker is replaced by a fresh one for the next check; one that survives is
+reused, so a scenario is loaded once per worker and the import of z3 is paid once per worker.
+:class:`IsolatedChecker` is the pool of one worker, one check at a time.
 
-The deadline is ``S`` + :data:`GRACE_SECONDS` after the check is handed to the worker, so
-loading the scenario in the worker, planning τ^0, the search and the answer are all inside the
-budget ``S``; the worker's own cooperative deadline is what is left of ``S`` after loading.
-Starting a worker is not inside it (bounded by :data:`START_SECONDS` instead).
+The deadline of a check is ``S`` + :data:`GRACE_SECONDS` after the check is handed to its
+worker, so loading the scenario in the worker, planning τ^0, the search and the answer are all
+inside the budget ``S``; the worker's own cooperative deadline is what is left of ``S`` after
+loading. Starting a worker is not inside it (bounded by :data:`START_SECONDS` instead).
 
 Test-only hook: when the environment variable ``SYNCGUARD_TEST_SLEEP`` is set to a number of
 seconds, the worker sleeps that long (without looking at any budget, like a solver call that
@@ -25,13 +26,16 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import threading
 import time
 import traceback
-from collections.abc import Callable
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from multiprocessing.connection import Connection
+from multiprocessing.connection import Connection, wait
+from multiprocessing.context import SpawnContext
 from multiprocessing.process import BaseProcess
-from typing import Any
+from typing import Any, Self
 
 from syncguard.scenario import CheckEntry, Scenario, load_scenario
 from syncguard.verifier.check import check
@@ -50,7 +54,8 @@ START_SECONDS = 120.0
 """How long a new worker may take to start (import syncguard and z3); not part of a check's
 budget, and past it the check fails as an internal error."""
 
-_POLL = 0.05
+_STOP_SECONDS = 0.5
+"""How long idle workers are given to exit by themselves when the pool is closed."""
 
 
 @dataclass(frozen=True)
@@ -74,8 +79,40 @@ class CheckFailure:
     seconds: float = 0.0
 
 
+Outcome = Verdict | CheckFailure
+"""What a check gives: its verdict, or the failure of a buggy check."""
+
 Progress = Callable[[int, int], None]
 """Called with (runs covered, states explored) while a check runs."""
+
+
+@dataclass(frozen=True)
+class Done:
+    """A finished check of :meth:`CheckPool.run_all`.
+
+    Attributes
+    ----------
+    index
+        The check's position in the work given.
+    outcome
+        Its verdict (``unknown`` if the budget ran out), or the failure of a buggy check.
+    seconds
+        Wall time from the moment the check was given a worker (including that worker's
+        start-up when one was started for it) to its outcome: the time a person waited.
+    """
+
+    index: int
+    outcome: Outcome
+    seconds: float
+
+
+def available_cpus() -> int:
+    """The number of CPUs this process may run on (its affinity mask where the system has
+    one, else every CPU): the default number of workers."""
+    if hasattr(os, "sched_getaffinity"):
+        with contextlib.suppress(OSError):
+            return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1
 
 
 def _worker(conn: Connection) -> None:  # pragma: no cover - runs in the child process
@@ -145,71 +182,311 @@ def budget_verdict(scenario: Scenario, task: Task, seconds: float) -> Verdict:
     return Verdict(ctx, "unknown", reason, Coverage("explicit", complete=False), seconds=seconds)
 
 
-class IsolatedChecker:
-    """Runs checks in a worker process with hard time budgets.
+@contextlib.contextmanager
+def _sigint_ignored_by_children() -> Iterator[None]:
+    """Processes started in the block begin with SIGINT ignored, so a Ctrl-C sent to the
+    process group while a worker imports (before ``_worker`` ignores SIGINT itself) does not
+    make it print a traceback (an ignored disposition survives ``exec``; a blocked mask does
+    not survive the spawn). The parent's own Ctrl-C is not lost: SIGINT is blocked in this
+    thread meanwhile and raised as usual once the block ends. (Another thread that does not
+    block it, such as a progress bar's refresh thread, could take and drop one sent within the
+    few milliseconds of a start; a second Ctrl-C then works.) Only the main thread may change
+    handlers."""
+    if threading.current_thread() is not threading.main_thread() or not hasattr(
+        signal, "pthread_sigmask"
+    ):
+        yield
+        return
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, handler)
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a pending Ctrl-C is raised here
+
+
+class _Worker:
+    """One worker process, its pipe, and the check it holds (if any).
+
+    A worker holds a check from the moment the check is given to it — while it starts up, if
+    it was started for that check — until the outcome; ``handed`` is when the check was sent
+    and ``deadline`` when the worker is killed if it has not answered.
+    """
+
+    def __init__(self, proc: BaseProcess, conn: Connection) -> None:
+        self.proc = proc
+        self.conn = conn
+        self.start_deadline = time.monotonic() + START_SECONDS
+        self.ready = False
+        self.job: int | None = None
+        self.given = 0.0
+        self.handed = 0.0
+        self.deadline: float | None = None
+
+    def next_deadline(self) -> float | None:
+        """When the loop must look at this worker even if it says nothing."""
+        if not self.ready:
+            return self.start_deadline
+        return self.deadline if self.job is not None else None
+
+
+class CheckPool:
+    """Runs checks in up to ``jobs`` worker processes with hard time budgets per check.
+
+    Use as a context manager; :meth:`run_all` checks a list of tasks, handing them out in their
+    order to whichever worker is free. Workers that survive are kept for the next
+    :meth:`run_all` and stopped by :meth:`close`. ``KeyboardInterrupt`` (or any exception,
+    e.g. raised by a callback) while checks run kills every worker and propagates.
+
+    Parameters
+    ----------
+    jobs
+        The most worker processes running at once (at least 1).
+    """
+
+    def __init__(self, jobs: int = 1) -> None:
+        import multiprocessing
+
+        if jobs < 1:
+            raise ValueError(f"a pool needs at least one worker, not {jobs}")
+        self.jobs = jobs
+        self._ctx: SpawnContext = multiprocessing.get_context("spawn")
+        self._workers: list[_Worker] = []
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        if exc_type is None:
+            self.close()
+        else:  # interrupted or failed: no polite wait for workers that may be busy
+            self.kill()
+
+    def close(self) -> None:
+        """Stop the workers: idle ones are asked to exit and given a moment, then every one
+        still running is killed."""
+        for w in self._workers:
+            if w.job is None and w.proc.is_alive():
+                with contextlib.suppress(OSError):
+                    w.conn.send(None)
+        until = time.monotonic() + _STOP_SECONDS
+        for w in self._workers:
+            w.proc.join(max(0.0, until - time.monotonic()))
+        self.kill()
+
+    def kill(self) -> None:
+        """Kill every worker at once (all signals first, then the joins)."""
+        workers, self._workers = self._workers, []
+        for w in workers:
+            if w.proc.pid is not None and w.proc.is_alive():
+                w.proc.kill()
+        for w in workers:
+            self._reap(w)
+
+    @staticmethod
+    def _reap(w: _Worker) -> None:
+        if w.proc.pid is not None:
+            if w.proc.is_alive():
+                w.proc.kill()
+            w.proc.join(2.0)
+        w.conn.close()
+
+    def _drop(self, w: _Worker) -> int | None:
+        """Kill and forget worker ``w``; its exit code before the kill (``None`` if it was
+        still running)."""
+        code = w.proc.exitcode
+        self._workers.remove(w)
+        self._reap(w)
+        return code
+
+    def _spawn(self) -> _Worker | str:
+        """Start a worker (it says ``ready`` when it has imported everything); or the reason
+        it could not be started."""
+        parent, child = self._ctx.Pipe()
+        proc = self._ctx.Process(target=_worker, args=(child,), daemon=True, name="syncguard-check")
+        with _sigint_ignored_by_children():
+            try:
+                proc.start()
+            except OSError as exc:
+                parent.close()
+                child.close()
+                return f"the checking process did not start ({exc!r})"
+            child.close()
+            w = _Worker(proc, parent)
+            self._workers.append(w)  # recorded before a pending Ctrl-C is raised
+        return w
+
+    def run_all(
+        self,
+        work: Sequence[tuple[Scenario, Task]],
+        *,
+        on_start: Callable[[int], None] | None = None,
+        on_progress: Callable[[int, int, int], None] | None = None,
+        on_done: Callable[[Done], None] | None = None,
+    ) -> list[Done]:
+        """Check every ``(scenario, task)`` of ``work`` (``task`` of the loaded ``scenario``).
+
+        Checks are given out in their order, each to a free worker, or to a new one while
+        fewer than :attr:`jobs` run (its start-up, up to :data:`START_SECONDS`, is outside the
+        budget). From the moment a task is handed to its worker, the check has
+        ``task.budget_seconds`` (if set) plus :data:`GRACE_SECONDS` before that worker is
+        killed; a killed or dead worker is replaced for the next check.
+
+        Parameters
+        ----------
+        work
+            The checks, in the order they are given out.
+        on_start
+            Called with a check's index when it is given a worker.
+        on_progress
+            Called with (index, runs covered, states explored) while a check runs.
+        on_done
+            Called with each finished check, in the order they finish.
+
+        Returns
+        -------
+        list[Done]
+            The finished checks in the order of ``work``.
+        """
+        done: list[Done | None] = [None] * len(work)
+        pending = deque(range(len(work)))
+
+        def finish(w: _Worker | None, index: int, outcome: Outcome, given: float) -> None:
+            if w is not None:
+                w.job, w.deadline = None, None
+            done[index] = result = Done(index, outcome, time.monotonic() - given)
+            if on_done is not None:
+                on_done(result)
+
+        def hand_over(w: _Worker) -> None:
+            assert w.job is not None
+            task = work[w.job][1]
+            # the budget runs from the hand-over: loading in the worker, τ^0, the search and
+            # the answer are all inside it (the worker's own start-up is not)
+            w.handed = time.monotonic()
+            if task.budget_seconds is not None:
+                w.deadline = w.handed + task.budget_seconds + GRACE_SECONDS
+            try:
+                w.conn.send(task)
+            except OSError:
+                died(w)
+
+        def died(w: _Worker) -> None:
+            index, ready, given = w.job, w.ready, w.given
+            w.proc.join(0.5)  # its pipe may close before it is reaped: wait for its exit code
+            code = self._drop(w)
+            if index is None:
+                return  # an idle worker: nothing lost, a new one is started when needed
+            if not ready:
+                failure = CheckFailure(f"the checking process did not start (exit {code})")
+                finish(None, index, failure, given)
+            else:
+                seconds = time.monotonic() - w.handed
+                message = f"the checking process died (exit code {code})"
+                finish(None, index, CheckFailure(message, seconds=seconds), given)
+
+        def give_out() -> None:
+            for w in list(self._workers):
+                if w.ready and w.job is None and pending:
+                    if not w.proc.is_alive():  # died while idle
+                        self._drop(w)
+                        continue
+                    w.job, w.given = pending.popleft(), time.monotonic()
+                    if on_start is not None:
+                        on_start(w.job)
+                    hand_over(w)
+            while pending and len(self._workers) < self.jobs:
+                index, given = pending.popleft(), time.monotonic()
+                if on_start is not None:
+                    on_start(index)
+                spawned = self._spawn()
+                if isinstance(spawned, str):
+                    finish(None, index, CheckFailure(spawned), given)
+                    continue
+                spawned.job, spawned.given = index, given
+
+        def receive(w: _Worker) -> None:
+            try:
+                message: tuple[Any, ...] = w.conn.recv()
+            except (EOFError, OSError):
+                died(w)
+                return
+            kind = message[0]
+            if kind == "ready":
+                w.ready = True
+                if w.job is not None:
+                    hand_over(w)
+            elif w.job is None:
+                return  # nothing is expected of an idle worker
+            elif kind == "progress":
+                if on_progress is not None:
+                    on_progress(w.job, int(message[1]), int(message[2]))
+            elif kind == "verdict":
+                verdict: Verdict = message[1]
+                finish(w, w.job, verdict, w.given)
+            else:
+                seconds = time.monotonic() - w.handed
+                failure = CheckFailure(str(message[1]), str(message[2]), seconds)
+                finish(w, w.job, failure, w.given)
+
+        def overdue(w: _Worker, now: float) -> None:
+            limit = w.next_deadline()
+            if limit is None or now <= limit:
+                return
+            index, given, ready, handed = w.job, w.given, w.ready, w.handed
+            code = self._drop(w)
+            if index is None:
+                return
+            if not ready:
+                failure = CheckFailure(f"the checking process did not start (exit {code})")
+                finish(None, index, failure, given)
+            else:
+                verdict = budget_verdict(work[index][0], work[index][1], now - handed)
+                finish(None, index, verdict, given)
+
+        try:
+            while True:
+                give_out()
+                if not any(w.job is not None for w in self._workers) and not pending:
+                    break
+                limits = [t for w in self._workers if (t := w.next_deadline()) is not None]
+                timeout = None if not limits else max(0.0, min(limits) - time.monotonic())
+                waiting: list[Any] = [w.conn for w in self._workers]
+                waiting += [w.proc.sentinel for w in self._workers]
+                ready = set(wait(waiting, timeout))
+                for w in list(self._workers):
+                    if w.conn in ready:
+                        receive(w)
+                    elif w.proc.sentinel in ready and not w.conn.poll():
+                        died(w)
+                now = time.monotonic()
+                for w in list(self._workers):
+                    overdue(w, now)
+        except BaseException:
+            self.kill()
+            raise
+        assert all(d is not None for d in done)
+        return [d for d in done if d is not None]
+
+
+class IsolatedChecker(CheckPool):
+    """Runs checks one at a time in a worker process with hard time budgets: the pool of one
+    worker.
 
     Use as a context manager; :meth:`run` checks one task. ``KeyboardInterrupt`` while a check
     runs kills the worker and propagates.
     """
 
     def __init__(self) -> None:
-        import multiprocessing
+        super().__init__(1)
 
-        self._ctx = multiprocessing.get_context("spawn")
-        self._proc: BaseProcess | None = None
-        self._conn: Connection | None = None
+    @property
+    def _proc(self) -> BaseProcess | None:
+        """The worker process, if one is running (the tests look at it)."""
+        return self._workers[0].proc if self._workers else None
 
-    def __enter__(self) -> IsolatedChecker:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def close(self) -> None:
-        """Stop the worker (politely if it is idle)."""
-        if self._conn is not None and self._proc is not None and self._proc.is_alive():
-            with contextlib.suppress(OSError):
-                self._conn.send(None)
-            self._proc.join(0.5)
-        self.kill()
-
-    def kill(self) -> None:
-        """Kill the worker at once (if any)."""
-        proc, conn = self._proc, self._conn
-        self._proc = self._conn = None
-        if proc is not None and proc.pid is not None:
-            if proc.is_alive():
-                proc.kill()
-            proc.join(2.0)
-        if conn is not None:
-            conn.close()
-
-    def _start(self) -> Connection:
-        if self._conn is not None and self._proc is not None and self._proc.is_alive():
-            return self._conn
-        self.kill()
-        parent, child = self._ctx.Pipe()
-        proc = self._ctx.Process(target=_worker, args=(child,), daemon=True, name="syncguard-check")
-        self._proc, self._conn = proc, parent
-        try:
-            proc.start()
-            child.close()
-            deadline = time.monotonic() + START_SECONDS
-            while not parent.poll(_POLL):
-                if not proc.is_alive() or time.monotonic() > deadline:
-                    raise RuntimeError(f"the checking process did not start (exit {proc.exitcode})")
-            parent.recv()
-        except (EOFError, OSError) as exc:
-            self.kill()
-            raise RuntimeError(f"the checking process did not start ({exc!r})") from exc
-        except BaseException:
-            self.kill()
-            raise
-        return parent
-
-    def run(
-        self, scenario: Scenario, task: Task, on_progress: Progress | None = None
-    ) -> Verdict | CheckFailure:
+    def run(self, scenario: Scenario, task: Task, on_progress: Progress | None = None) -> Outcome:
         """Check ``task`` (of the loaded ``scenario``) in the worker.
 
         A new worker is started first if needed (up to :data:`START_SECONDS`, outside the
@@ -221,59 +498,23 @@ class IsolatedChecker:
         Verdict | CheckFailure
             The verdict (``unknown`` if the budget ran out), or the failure of a buggy check.
         """
-        try:
-            conn = self._start()
-        except RuntimeError as exc:
-            return CheckFailure(str(exc))
-        # the budget runs from the hand-over: loading in the worker, τ^0, the search and the
-        # answer are all inside it (the worker's own start-up above is not)
-        start = time.monotonic()
-        deadline = None
-        if task.budget_seconds is not None:
-            deadline = start + task.budget_seconds + GRACE_SECONDS
-        try:
-            conn.send(task)
-            while True:
-                if deadline is not None and time.monotonic() > deadline:
-                    self.kill()
-                    return budget_verdict(scenario, task, time.monotonic() - start)
-                wait = _POLL
-                if deadline is not None:
-                    wait = min(_POLL, max(0.0, deadline - time.monotonic()))
-                if conn.poll(wait):
-                    try:
-                        message: tuple[Any, ...] = conn.recv()
-                    except (EOFError, OSError):
-                        return self._died(start)
-                    kind = message[0]
-                    if kind == "progress":
-                        if on_progress is not None:
-                            on_progress(int(message[1]), int(message[2]))
-                        continue
-                    if kind == "verdict":
-                        verdict: Verdict = message[1]
-                        return verdict
-                    return CheckFailure(str(message[1]), str(message[2]), time.monotonic() - start)
-                assert self._proc is not None
-                if not self._proc.is_alive():
-                    return self._died(start)
-        except BaseException:
-            self.kill()
-            raise
 
-    def _died(self, start: float) -> CheckFailure:
-        code = None if self._proc is None else self._proc.exitcode
-        self.kill()
-        return CheckFailure(
-            f"the checking process died (exit code {code})", seconds=time.monotonic() - start
-        )
+        def progress(_index: int, runs: int, states: int) -> None:
+            if on_progress is not None:
+                on_progress(runs, states)
+
+        return self.run_all([(scenario, task)], on_progress=progress)[0].outcome
 
 
 __all__ = [
     "GRACE_SECONDS",
     "TEST_SLEEP_ENV",
     "CheckFailure",
+    "CheckPool",
+    "Done",
     "IsolatedChecker",
+    "Outcome",
     "Task",
+    "available_cpus",
     "budget_verdict",
 ]
