@@ -19,10 +19,12 @@ import typer
 from rich.console import Console
 
 from syncguard.cli import helptext, output
+from syncguard.cli.cache_cmd import CacheOpt, NoCacheOpt, cache_directory
 from syncguard.cli.common import write_json
 from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, INTERRUPTED, OK, UNKNOWN, VIOLATED
 from syncguard.model.exceptions import Problem, ScenarioError
 from syncguard.model.properties import NEEDS_AGENT, TAKES_NO_AGENT, is_property_name
+from syncguard.planner import store
 from syncguard.scenario import CheckEntry, Scenario, load_scenario
 from syncguard.verifier import PROPERTIES, PropertySpec, Verdict
 from syncguard.verifier.isolate import CheckFailure, CheckPool, Done, Task, available_cpus
@@ -227,6 +229,8 @@ def verify(
     out_dir: OutDirOpt = "syncguard-traces",
     timeout: TimeoutOpt = None,
     jobs: JobsOpt = None,
+    cache: CacheOpt = None,
+    no_cache: NoCacheOpt = False,
 ) -> None:
     """Check the properties of scenario files and report the verdicts.
 
@@ -238,10 +242,12 @@ def verify(
     input; 4 for an internal error; 130 when interrupted.
     """
     _options(prop, agent, timeout, jobs)
+    directory = cache_directory(cache, no_cache)
     err = output.stderr()
     inputs = [_load(err, i, path, prop, agent, plans) for i, path in enumerate(files)]
     workers = available_cpus() if jobs is None else jobs
-    results = _check_all(files, inputs, timeout, Path(out_dir), workers)
+    with store.using(directory):  # the workers started inside inherit it
+        results = _check_all(files, inputs, timeout, Path(out_dir), workers)
     file_results = [
         f.file_result(path, checks) for path, f, checks in zip(files, inputs, results, strict=True)
     ]
