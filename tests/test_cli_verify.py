@@ -15,6 +15,7 @@ import jsonschema
 import pytest
 from lxml import etree
 
+from support.terminal import run_with_tty_stderr
 from syncguard.cli.main import run
 from syncguard.verifier import trace_schema
 from syncguard.verifier.isolate import TEST_SLEEP_ENV
@@ -359,36 +360,8 @@ def test_an_exception_in_the_check_is_an_internal_error_exit_4(tmp_path: Path) -
 
 
 def test_progress_is_shown_on_a_terminal(tmp_path: Path) -> None:
-    import pty
-    import select
-
-    master, slave = pty.openpty()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "syncguard", "verify", str(E3), "--format", "json"],
-        cwd=tmp_path,
-        env=_env(**{TEST_SLEEP_ENV: "1.5", "TERM": "xterm", "COLUMNS": "120"}),
-        stdout=subprocess.PIPE,
-        stderr=slave,
-    )
-    os.close(slave)
-    chunks = []
-    try:
-        while True:
-            ready, _, _ = select.select([master], [], [], 0.2)
-            if ready:
-                try:
-                    data = os.read(master, 4096)
-                except OSError:
-                    break
-                if not data:
-                    break
-                chunks.append(data)
-            elif proc.poll() is not None:
-                break
-        out, _ = proc.communicate(timeout=60)
-    finally:
-        os.close(master)
-    assert proc.returncode == 0
-    shown = b"".join(chunks).decode("utf-8", "replace")
+    env = _env(**{TEST_SLEEP_ENV: "1.5", "TERM": "xterm", "COLUMNS": "120"})
+    code, shown, out = run_with_tty_stderr(["verify", str(E3), "--format", "json"], tmp_path, env)
+    assert code == 0
     assert f"{E3}: plan" in shown and "0/1" in shown
     assert json.loads(out)[0]["status"] == "violated"  # stdout stays clean JSON

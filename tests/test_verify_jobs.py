@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from support.terminal import SLOW, run_with_tty_stderr
 from syncguard.cli.main import run
 from syncguard.scenario import CheckEntry, load_scenario
 from syncguard.verifier import PropertySpec, Verdict
@@ -44,26 +45,6 @@ FILES = [
 
 DURATION = re.compile(r"\b\d+\.\d+ s\b")
 JUNIT_TIME = re.compile(r'time="[0-9.]+"')
-
-SLOW = """\
-# τ^0 takes minutes: three agents, four far-apart sites, 60 steps on a 40×40 grid
-format: syncguard/1
-name: slow-plan
-horizon: 60
-graph:
-  grid: {width: 40, height: 40}
-agents:
-  A: {kind: uav, start: "0,0"}
-  B: {kind: uav, start: "39,39"}
-  C: {kind: uav, start: "0,39"}
-tasks:
-  - {id: s1, at: ["30,30"]}
-  - {id: s2, at: ["5,35"]}
-  - {id: s3, at: ["35,5"]}
-  - {id: s4, at: ["20,20"]}
-check:
-  - {property: plan}
-"""
 
 
 @pytest.fixture(autouse=True)
@@ -298,38 +279,10 @@ def test_ctrl_c_with_several_workers_exits_130_and_leaves_nothing(
 def test_progress_names_the_checks_in_flight(tmp_path: Path) -> None:
     """On a terminal, with two workers: the finished count and both checks in flight (the
     file named once), on stderr only."""
-    import pty
-    import select
-
-    master, slave = pty.openpty()
     env = {k: v for k, v in os.environ.items() if k != TEST_SLEEP_ENV}
     env.update({TEST_SLEEP_ENV: "1", "TERM": "xterm", "COLUMNS": "200"})
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "syncguard", "verify", str(E1), "--format", "json", "--jobs", "2"],
-        cwd=tmp_path,
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=slave,
-    )
-    os.close(slave)
-    chunks = []
-    try:
-        while True:
-            ready, _, _ = select.select([master], [], [], 0.2)
-            if ready:
-                try:
-                    data = os.read(master, 4096)
-                except OSError:
-                    break
-                if not data:
-                    break
-                chunks.append(data)
-            elif proc.poll() is not None:
-                break
-        out, _ = proc.communicate(timeout=60)
-    finally:
-        os.close(master)
-    assert proc.returncode == 0
-    shown = b"".join(chunks).decode("utf-8", "replace")
+    args = ["verify", str(E1), "--format", "json", "--jobs", "2"]
+    code, shown, out = run_with_tty_stderr(args, tmp_path, env)
+    assert code == 0
     assert f"{E1}: plan; theorem1" in shown and "0/9" in shown
     assert len(json.loads(out)) == 9  # stdout stays clean JSON

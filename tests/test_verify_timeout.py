@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from support.terminal import SLOW
 from syncguard.scenario import CheckEntry, load_scenario
 from syncguard.verifier import PropertySpec, Verdict
 from syncguard.verifier.isolate import GRACE_SECONDS, TEST_SLEEP_ENV, IsolatedChecker, Task
@@ -22,26 +23,6 @@ E1 = Path(__file__).parent / "data" / "examples" / "e1_line_depot.yaml"
 BUDGET = 2.0
 SLACK = 1.5
 """Noise allowed on top of the bound: two worker start-ups (and CLI runs) differ a little."""
-
-SLOW = """\
-# τ^0 takes minutes: three agents, four far-apart sites, 60 steps on a 40×40 grid
-format: syncguard/1
-name: slow-plan
-horizon: 60
-graph:
-  grid: {width: 40, height: 40}
-agents:
-  A: {kind: uav, start: "0,0"}
-  B: {kind: uav, start: "39,39"}
-  C: {kind: uav, start: "0,39"}
-tasks:
-  - {id: s1, at: ["30,30"]}
-  - {id: s2, at: ["5,35"]}
-  - {id: s3, at: ["35,5"]}
-  - {id: s4, at: ["20,20"]}
-check:
-  - {property: plan}
-"""
 
 
 def _verify(cwd: Path, *args: str, sleep: str | None = None) -> tuple[float, int, str]:
