@@ -5,9 +5,11 @@ lower passes again (``syncguard.verifier.search.explore``), change no verdict an
   (all but its coverage block, which counts the work done) are the same with merging and with
   merging turned off (every state its own key, as tests/test_every_optimal_reductions.py
   does).
-- The search agrees with a reference, the search as it was before (every pass walked again
-  from the roots, depth first, a state merged only within its pass): the same run found, the
-  same counts but ``states`` (the reference counts the states it walks again).
+- The search agrees with a reference, the search as it once was (every pass walked again
+  from the roots, depth first): the same run found; with merging off, the same runs counted.
+- The search split by first disturbance gives the same run and every count whichever order
+  its subtrees are explored in and whatever caps they are given (at least the needed one):
+  what workers taking the subtrees in any order give.
 - By hand: two different disturbance sequences reach states with one key, and the search
   counts the merge.
 """
@@ -185,12 +187,55 @@ def test_the_search_is_the_reference_without_walking_again(data: st.DataObject) 
     drawn = draw_scenario(data, horizons=(2, 3, 4, 4, 5))
     mission = _with_events(drawn.scenario.mission, data)
     for spec in _specs(drawn):
-        mine = search.explore(mission, spec, CachingPlanner(mission))
-        reference = _reference(mission, spec, search.merge_key)
-        assert _summary(*mine) == _summary(*reference), spec
-        assert mine[1].states <= reference[1].states
-        unmerged, _ = _reference(mission, spec, _unique_key)
-        assert _summary(mine[0], mine[1])[0] == _summary(unmerged, mine[1])[0], spec
+        mine = search.explore(mission, spec, lambda: CachingPlanner(mission))
+        reference = _reference(mission, spec, _unique_key)
+        # the same run found, merged or not
+        assert _summary(*mine)[0] == _summary(*reference)[0], spec
+        with pytest.MonkeyPatch.context() as m:
+            m.setattr(search, "merge_key", _unique_key)
+            unmerged = search.explore(mission, spec, lambda: CachingPlanner(mission))
+        # without merging, the same runs counted as the reference's (which merges nothing)
+        assert _summary(*unmerged)[1:-1] == _summary(*reference)[1:-1], spec
+        assert mine[1].states <= unmerged[1].states
+
+
+def _parts_shuffled(
+    mission: Mission, spec: PropertySpec, order: list[int], caps: list[int]
+) -> tuple[search.Found | None, search.SearchCounts]:
+    """The split search with its subtrees explored in ``order``, each with a cap at least the
+    one needed (the largest of that and the drawn one), and counted: what workers that take
+    the subtrees in any order give."""
+    top = search.max_events_of(mission, spec)
+    split = search.split(mission, spec, CachingPlanner(mission))
+    results: dict[int, search.PartResult] = {}
+    if split.found is None and split.subtrees:
+        pending = [split.subtrees[i % len(split.subtrees)] for i in order] + list(split.subtrees)
+        for subtree, extra in zip(pending, caps + [0] * len(pending), strict=False):
+            if subtree.index in results:
+                continue
+            need = search.cap_of(subtree, search.first_found(results.values()), top)
+            cap = min(top, max(need, extra))
+            if cap >= len(subtree.events):
+                results[subtree.index] = search.explore_subtree(
+                    mission, spec, CachingPlanner(mission), subtree, cap=cap
+                )
+    return search.counted(split, results, top)
+
+
+@SETTINGS
+@given(st.data())
+def test_the_counts_do_not_depend_on_the_order_of_the_subtrees(data: st.DataObject) -> None:
+    """Subtrees explored in any order, with any cap at least the one needed, give the run and
+    every count that the search in one process gives."""
+    drawn = draw_scenario(data, horizons=(2, 3, 4, 4, 5))
+    mission = _with_events(drawn.scenario.mission, data)
+    for spec in _specs(drawn):
+        mine = search.explore(mission, spec, lambda: CachingPlanner(mission))
+        order = data.draw(st.lists(st.integers(0, 200), max_size=12), label="order")
+        caps = data.draw(st.lists(st.integers(0, 3), max_size=12), label="caps")
+        shuffled = _parts_shuffled(mission, spec, order, caps)
+        assert _summary(*shuffled) == _summary(*mine), spec
+        assert shuffled[1] == mine[1], spec
 
 
 # -- by hand ---------------------------------------------------------------------------------
@@ -235,7 +280,7 @@ def test_two_disturbance_sequences_meet_and_are_merged() -> None:
     assert early.realized[1] != late.realized[1]
     assert search.merge_key(mission, spec, early) == search.merge_key(mission, spec, late)
 
-    found, counts = search.explore(mission, spec, CachingPlanner(mission))
+    found, counts = search.explore(mission, spec, lambda: CachingPlanner(mission))
     assert counts.merged > 0
     unmerged_found, unmerged = _reference(mission, spec, _unique_key)
     assert _summary(found, counts)[0] == _summary(unmerged_found, unmerged)[0]
@@ -243,18 +288,19 @@ def test_two_disturbance_sequences_meet_and_are_merged() -> None:
 
 
 def test_merging_saves_states_on_a_two_event_envelope() -> None:
-    """The Fig. 2 demo's Theorem 1 over its envelope, with two events: fewer states, the same
-    counterexample."""
+    """The Fig. 2 demo's Theorem 1 over its envelope, with two events: no more states, the
+    same counterexample. (Its equal states are in different subtrees, which the search, split
+    by first disturbance, does not merge: docs/semantics.md.)"""
     sc = load_scenario(ROOT / "case_studies/fig2_demo/scenario.yaml")
     env = sc.mission.envelope
     assert env is not None
     mission = dataclasses.replace(sc.mission, envelope=dataclasses.replace(env, max_events=2))
     spec = PropertySpec("theorem1", assume="none")
-    found, counts = search.explore(mission, spec, CachingPlanner(mission))
+    found, counts = search.explore(mission, spec, lambda: CachingPlanner(mission))
     unmerged_found, unmerged = _reference(mission, spec, _unique_key)
     assert found is not None and unmerged_found is not None
     assert (found.state.records, found.events) == (
         unmerged_found.state.records,
         unmerged_found.events,
     )
-    assert counts.merged > 0 and counts.states < unmerged.states
+    assert counts.states <= unmerged.states

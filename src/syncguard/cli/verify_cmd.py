@@ -27,6 +27,7 @@ from syncguard.model.properties import NEEDS_AGENT, TAKES_NO_AGENT, is_property_
 from syncguard.planner import store
 from syncguard.scenario import CheckEntry, Scenario, load_scenario
 from syncguard.verifier import PROPERTIES, PropertySpec, Verdict
+from syncguard.verifier.cluster import SCHEDULER_ENV, ClusterError, ClusterPool
 from syncguard.verifier.isolate import CheckFailure, CheckPool, Done, Task, available_cpus
 from syncguard.verifier.report import (
     CheckResult,
@@ -213,9 +214,23 @@ JobsOpt = Annotated[
         metavar="N",
         envvar=JOBS_ENV,
         show_envvar=True,
-        help="Run up to N checks at once, each in its own worker process. The report is the "
-        "same whatever N; --timeout applies to each check.",
+        help="Run up to N worker processes: checks, and the subtrees of one check's search, "
+        "run at once. The report is the same whatever N; --timeout applies to each check.",
         show_default="the CPUs available",
+    ),
+]
+
+SchedulerOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        metavar="ADDRESS",
+        envvar=SCHEDULER_ENV,
+        show_envvar=True,
+        help="Send the checks to the Dask cluster whose scheduler is at ADDRESS (e.g. "
+        "tcp://10.0.0.5:8786) instead of local worker processes; the report is the same. "
+        "Needs syncguard[cluster].",
+        show_default=False,
     ),
 ]
 
@@ -229,6 +244,7 @@ def verify(
     out_dir: OutDirOpt = "syncguard-traces",
     timeout: TimeoutOpt = None,
     jobs: JobsOpt = None,
+    scheduler: SchedulerOpt = None,
     cache: CacheOpt = None,
     no_cache: NoCacheOpt = False,
 ) -> None:
@@ -246,8 +262,9 @@ def verify(
     err = output.stderr()
     inputs = [_load(err, i, path, prop, agent, plans) for i, path in enumerate(files)]
     workers = available_cpus() if jobs is None else jobs
+    pool = _pool(workers, scheduler)
     with store.using(directory):  # the workers started inside inherit it
-        results = _check_all(files, inputs, timeout, Path(out_dir), workers)
+        results = _check_all(files, inputs, timeout, Path(out_dir), pool)
     file_results = [
         f.file_result(path, checks) for path, f, checks in zip(files, inputs, results, strict=True)
     ]
@@ -292,11 +309,22 @@ def _load(
     return _Input(scenario, problems, jobs)
 
 
+def _pool(workers: int, scheduler: str | None) -> CheckPool | ClusterPool:
+    """Local worker processes, or the Dask cluster at ``scheduler`` (not yet connected)."""
+    if scheduler is None or not scheduler.strip():
+        return CheckPool(max(1, workers))  # a check with subtrees can keep every worker busy
+    return ClusterPool(scheduler.strip())
+
+
 def _check_all(
-    files: list[str], inputs: list[_Input], timeout: float | None, traces: Path, workers: int
+    files: list[str],
+    inputs: list[_Input],
+    timeout: float | None,
+    traces: Path,
+    pool: CheckPool | ClusterPool,
 ) -> list[list[CheckResult]]:
-    """Run every job in up to ``workers`` worker processes, writing traces to ``traces``; the
-    results by file, in job order. Ctrl-C exits 130 at once."""
+    """Run every job on ``pool``, writing traces to ``traces``; the results by file, in job
+    order. Ctrl-C exits 130 at once."""
     jobs = [job for f in inputs for job in f.jobs]
     labels = file_labels(files)
     work = []
@@ -306,9 +334,12 @@ def _check_all(
         work.append((scenario, Task(scenario.path, scenario.sha256, job.entry, timeout)))
     checked: list[CheckResult | None] = [None] * len(jobs)
     told = 0  # the results whose failures have been said on stderr: a prefix of the jobs
-    pool = CheckPool(max(1, min(workers, len(jobs))))  # no more workers than checks
-
-    with progress_bar(output.stderr(), "verify", len(jobs)) as bar, pool:
+    try:
+        opened = pool.__enter__()
+    except ClusterError as exc:
+        output.stderr().print(f"error: {exc}", markup=False)
+        raise typer.Exit(BAD_INPUT) from None
+    with progress_bar(output.stderr(), "verify", len(jobs)) as bar, opened:
         shown = _InFlight(bar, [files[j.file] for j in jobs], [j.entry.spec.label() for j in jobs])
 
         def done(d: Done) -> None:

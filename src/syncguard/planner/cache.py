@@ -30,6 +30,12 @@ from syncguard.planner.planner import SyncPlanner, response_of
 _ANSWERS: dict[tuple[PlanningProblem, int, bool], Solution | Infeasible] = {}
 _ANSWERS_MAX = 50_000
 
+_OPTIMAL: dict[
+    tuple[PlanningProblem, int, frozenset[str]], OptimalPlans | TooManyPlans | Infeasible
+] = {}
+"""Every optimal plan of a problem (``plans: every-optimal``), listed once per process: the
+planners of a search's parts (one each) share the listings."""
+
 MAX_OPTIMAL_PLANS = 1000
 """How many optimal plans one planning call may have under ``plans: every-optimal`` before the
 check gives up (unknown, with the reason): listing them is the cost of that quantifier."""
@@ -200,14 +206,22 @@ class CachingPlanner:
         return tuple(out)
 
     def _optimal(self, problem: PlanningProblem, step: int) -> tuple[PlanResponse, ...]:
-        timeout = self.inner.timeout_ms
-        result = optimal_plans(
-            problem,
-            seed=self.inner.mission.planner.seed,
-            timeout_ms=timeout,
-            limit=MAX_OPTIMAL_PLANS,
-            fold=self.free_tails,
-        )
+        seed = self.inner.mission.planner.seed
+        key = (problem, seed, self.free_tails)
+        result: OptimalPlans | TooManyPlans | Infeasible | Unknown | None = _OPTIMAL.get(key)
+        if result is None:
+            result = optimal_plans(
+                problem,
+                seed=seed,
+                timeout_ms=self.inner.timeout_ms,
+                limit=MAX_OPTIMAL_PLANS,
+                fold=self.free_tails,
+            )
+            # final answers only, as solve_once keeps them (a budget's cut is not the problem's)
+            if not isinstance(result, Unknown):
+                if len(_OPTIMAL) >= _ANSWERS_MAX:
+                    _OPTIMAL.clear()
+                _OPTIMAL[key] = result
         if isinstance(result, TooManyPlans):
             raise BudgetExceeded(
                 f"more than {result.limit} optimal plans at the planning call of step "

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 from syncguard.executor import ExecState, Executor
 from syncguard.model import InternalError, Mission
@@ -17,7 +17,22 @@ from syncguard.scenario import Scenario
 from syncguard.verifier.properties import judge, planned_by
 from syncguard.verifier.recoverability import survey, undisturbed_run, undisturbed_tree
 from syncguard.verifier.replay import replay
-from syncguard.verifier.search import FoldedTailRead, SearchCounts, explore
+from syncguard.verifier.search import (
+    FoldedTailRead,
+    Found,
+    PartResult,
+    SearchCounts,
+    Split,
+    Subtree,
+    cap_of,
+    complete,
+    counted,
+    explore_subtree,
+    first_found,
+    max_events_of,
+    split,
+    sum_counts,
+)
 from syncguard.verifier.trace import TraceScenario, build_trace
 from syncguard.verifier.verdict import (
     CheckContext,
@@ -41,6 +56,11 @@ def check(
 ) -> Verdict:
     """Check ``spec`` on ``scenario``.
 
+    The search is the one a pool of workers makes (:func:`begin_check`, then
+    :func:`check_subtree` for each subtree still needed, in order, then
+    :func:`conclude_check`), made here in one process: the verdict and every byte of its
+    report are the same.
+
     Parameters
     ----------
     budget_seconds
@@ -63,31 +83,290 @@ def check(
         A counterexample the executor does not confirm (a bug).
     """
     start = time.monotonic() if started is None else started
-    deadline = None if budget_seconds is None else start + budget_seconds
-    mission = planned_by(scenario.mission, spec.algorithm)
-    where = Location() if location is None else location
-    ctx = CheckContext.of(scenario, spec, mission, expect=expect, location=where)
-    timeout_ms = None if deadline is None else max(1, int((deadline - time.monotonic()) * 1000))
-    planner = CachingPlanner(mission, timeout_ms=timeout_ms)
-    if spec.plans == "every-optimal":
-        planner.free_tails = free_tail_agents(mission)
+    job = CheckJob(scenario, spec, expect, location, budget_seconds, start)
     try:
-        try:
-            verdict = _decide(ctx, scenario, mission, planner, deadline, on_progress)
-        except FoldedTailRead:
-            # a replan failed where a folded plan's free tails would be read: every optimal
-            # plan on its own, from the start
-            planner = CachingPlanner(mission, timeout_ms=timeout_ms)
-            verdict = _decide(ctx, scenario, mission, planner, deadline, on_progress)
+        return _check_in_turn(job, fold=True, on_progress=on_progress)
+    except FoldedTailRead:
+        # a replan failed where a folded plan's free tails would be read: every optimal
+        # plan on its own, from the start
+        return _check_in_turn(job, fold=False, on_progress=on_progress)
+
+
+@dataclass(frozen=True)
+class CheckJob:
+    """One check as the units of work of a split search see it: the scenario, the property,
+    the ``check:`` entry's expectation and position, and the budget from ``started`` (a
+    ``time.monotonic()`` value of the process that made the job)."""
+
+    scenario: Scenario
+    spec: PropertySpec
+    expect: Status | None = None
+    location: Location | None = None
+    budget_seconds: float | None = None
+    started: float = 0.0
+    whole_budget: float | None = None
+    """The check's whole budget, when ``budget_seconds`` is what was left of it for one unit
+    (what an ``unknown`` reason names)."""
+
+    @property
+    def deadline(self) -> float | None:
+        return None if self.budget_seconds is None else self.started + self.budget_seconds
+
+    def mission(self) -> Mission:
+        return planned_by(self.scenario.mission, self.spec.algorithm)
+
+    def context(self) -> CheckContext:
+        where = Location() if self.location is None else self.location
+        return CheckContext.of(
+            self.scenario, self.spec, self.mission(), expect=self.expect, location=where
+        )
+
+    def planner(self, *, fold: bool) -> CachingPlanner:
+        """A fresh planner for one unit of work (its counts are that unit's alone)."""
+        deadline = self.deadline
+        timeout_ms = None if deadline is None else max(1, int((deadline - time.monotonic()) * 1000))
+        mission = self.mission()
+        planner = CachingPlanner(mission, timeout_ms=timeout_ms)
+        if fold and self.spec.plans == "every-optimal":
+            planner.free_tails = free_tail_agents(mission)
+        return planner
+
+
+@dataclass(frozen=True)
+class Begun:
+    """The first unit of a split search (:func:`begin_check`): the undisturbed pass and the
+    subtrees it leaves, and why the undisturbed run is vacuous (the reason a ``vacuous``
+    verdict gives)."""
+
+    split: Split
+    vacuous_reason: str
+    fold: bool
+    max_events: int
+
+    def cap(self, subtree: Subtree, parts: dict[int, CheckedPart]) -> int | None:
+        """The cap ``subtree`` is to be explored with now, given the ``parts`` done, or
+        ``None`` when it is no longer needed (:func:`~syncguard.verifier.search.cap_of`)."""
+        best = first_found(p.part for p in parts.values())
+        cap = cap_of(subtree, best, self.max_events)
+        return cap if cap >= len(subtree.events) else None
+
+    def complete(self, parts: dict[int, CheckedPart]) -> bool:
+        """Whether ``parts`` decide the search."""
+        return complete(self.split.subtrees, _results(parts), self.max_events)
+
+
+@dataclass(frozen=True)
+class CheckedPart:
+    """One subtree checked (:func:`check_subtree`): its result and, when it holds a violating
+    run, the ``violated`` verdict of that run with the trace the executor confirmed (its
+    coverage that of the subtree alone, until :func:`conclude_check` puts the check's)."""
+
+    part: PartResult
+    verdict: Verdict | None = None
+
+
+def searched(spec: PropertySpec) -> bool:
+    """Whether ``spec`` is decided by the search over disturbance sequences, which can be
+    split into subtrees (the others are one unit of work each)."""
+    return spec.name not in ("plan", "recoverability")
+
+
+def begin_check(
+    job: CheckJob,
+    *,
+    fold: bool = True,
+    on_progress: Callable[[SearchCounts], None] | None = None,
+) -> Verdict | Begun:
+    """The first unit of work of ``job``: its verdict if that needs no subtree (a property
+    the search does not decide, a violation of the undisturbed pass, or an envelope with no
+    subtree), else the subtrees to check.
+
+    Raises
+    ------
+    FoldedTailRead
+        The check must be made again with ``fold=False``.
+    """
+    if not searched(job.spec):
+        return _whole(job, fold=fold)
+    ctx, mission = job.context(), job.mission()
+    planner = job.planner(fold=fold)
+    try:
+        split_ = split(mission, job.spec, planner, deadline=job.deadline, on_progress=on_progress)
     except BudgetExceeded as exc:
-        # the time budget says how long it was; a count limit (plans: every-optimal) says itself
-        timed = budget_seconds is not None and str(exc) == "time budget exhausted"
-        reason = f"{exc} after {budget_seconds} s" if timed else str(exc)
-        verdict = Verdict(ctx, "unknown", reason, Coverage("explicit", complete=False))
+        return _budget_verdict(job, exc)
+    begun = Begun(
+        split_, _vacuous_reason(mission, job.spec, planner), fold, max_events_of(mission, job.spec)
+    )
+    if split_.found is not None or not split_.subtrees:
+        found, counts = counted(split_, {}, begun.max_events)
+        return _searched_verdict(job, ctx, begun, found, counts)
+    return begun
+
+
+def check_subtree(
+    job: CheckJob,
+    subtree: Subtree,
+    cap: int,
+    *,
+    fold: bool = True,
+    on_progress: Callable[[SearchCounts], None] | None = None,
+) -> CheckedPart | Verdict:
+    """One subtree of ``job``'s search: its result, with the confirmed ``violated`` verdict
+    of its first violating run if it has one; or the ``unknown`` verdict of the whole check
+    if the budget ran out.
+
+    Raises
+    ------
+    FoldedTailRead
+        The check must be made again with ``fold=False``.
+    """
+    mission = job.mission()
+    planner = job.planner(fold=fold)
+    try:
+        part = explore_subtree(
+            mission,
+            job.spec,
+            planner,
+            subtree,
+            cap=cap,
+            deadline=job.deadline,
+            on_progress=on_progress,
+        )
+    except BudgetExceeded as exc:
+        return _budget_verdict(job, exc)
+    if part.found is None:
+        return CheckedPart(part)
+    j = part.found.judgement
+    violation = Violation(step=j.step, agent=j.agent, what=j.reason)
+    executor = Executor(mission, planner)
+    ctx = job.context()
+    cov = _search_coverage(sum_counts(part.passes.values()), job.spec)
+    verdict = _violated(ctx, job.scenario, mission, executor, part.found.state, violation, cov)
+    return CheckedPart(part, verdict)
+
+
+def conclude_check(job: CheckJob, begun: Begun, parts: dict[int, CheckedPart]) -> Verdict:
+    """The verdict of ``job`` from its subtrees' results (every subtree that may hold the
+    first violating run: :func:`~syncguard.verifier.search.complete`): made of data only, so
+    the process that gathers the parts can make it.
+
+    Raises
+    ------
+    ValueError
+        When ``parts`` do not decide the search yet.
+    """
+    found, counts = counted(begun.split, _results(parts), begun.max_events)
+    best = first_found(p.part for p in parts.values())
+    verdict = None if best is None else parts[best.index].verdict
+    return _searched_verdict(job, job.context(), begun, found, counts, verdict)
+
+
+def _check_in_turn(
+    job: CheckJob, *, fold: bool, on_progress: Callable[[SearchCounts], None] | None
+) -> Verdict:
+    """:func:`begin_check`, :func:`check_subtree` for each subtree still needed, in order,
+    and :func:`conclude_check`, in this process."""
+    progress = _Running(on_progress)
+    begun = begin_check(job, fold=fold, on_progress=progress.part(-1))
+    if isinstance(begun, Verdict):
+        return begun
+    parts: dict[int, CheckedPart] = {}
+    for subtree in begun.split.subtrees:
+        cap = begun.cap(subtree, parts)
+        if cap is None:
+            continue
+        report = progress.part(subtree.index)
+        checked = check_subtree(job, subtree, cap, fold=begun.fold, on_progress=report)
+        if isinstance(checked, Verdict):
+            return checked  # the budget ran out
+        parts[subtree.index] = checked
+    return conclude_check(job, begun, parts)
+
+
+def _results(parts: dict[int, CheckedPart]) -> dict[int, PartResult]:
+    return {i: p.part for i, p in parts.items()}
+
+
+class _Running:
+    """Progress of a search made of parts: each part's latest counts, added up."""
+
+    def __init__(self, on_progress: Callable[[SearchCounts], None] | None) -> None:
+        self.on_progress = on_progress
+        self.latest: dict[int, SearchCounts] = {}
+
+    def part(self, index: int) -> Callable[[SearchCounts], None] | None:
+        if self.on_progress is None:
+            return None
+
+        def report(counts: SearchCounts) -> None:
+            self.latest[index] = counts
+            assert self.on_progress is not None
+            self.on_progress(sum_counts(self.latest.values()))
+
+        return report
+
+
+def _budget_verdict(job: CheckJob, exc: BudgetExceeded) -> Verdict:
+    # the time budget says how long it was; a count limit (plans: every-optimal) says itself
+    budget = job.budget_seconds if job.whole_budget is None else job.whole_budget
+    timed = budget is not None and str(exc) == "time budget exhausted"
+    reason = f"{exc} after {budget} s" if timed else str(exc)
+    verdict = Verdict(job.context(), "unknown", reason, Coverage("explicit", complete=False))
+    return replace(verdict, seconds=time.monotonic() - job.started)
+
+
+def _whole(job: CheckJob, *, fold: bool) -> Verdict:
+    """A check that is one unit of work (``plan``, ``recoverability``)."""
+    ctx, mission = job.context(), job.mission()
+    planner = job.planner(fold=fold)
+    try:
+        verdict = _decide(ctx, job.scenario, mission, planner, job.deadline)
+    except BudgetExceeded as exc:
+        return _budget_verdict(job, exc)
     if planner.unknown and verdict.status == "holds":
         reason = f"the solver gave no answer on {planner.unknown} planning call(s)"
         verdict = Verdict(ctx, "unknown", reason, verdict.coverage)
-    return replace(verdict, seconds=time.monotonic() - start)
+    return replace(verdict, seconds=time.monotonic() - job.started)
+
+
+def _searched_verdict(
+    job: CheckJob,
+    ctx: CheckContext,
+    begun: Begun,
+    found: Found | None,
+    counts: SearchCounts,
+    violated: Verdict | None = None,
+) -> Verdict:
+    """The verdict of a search from its first violating run and counts; ``violated`` is that
+    run's confirmed verdict when a subtree made it (else it is made here)."""
+    spec = job.spec
+    cov = _search_coverage(counts, spec)
+    if found is not None:
+        if violated is None:
+            j = found.judgement
+            violation = Violation(step=j.step, agent=j.agent, what=j.reason)
+            mission = job.mission()
+            executor = Executor(mission, job.planner(fold=begun.fold))
+            violated = _violated(ctx, job.scenario, mission, executor, found.state, violation, cov)
+        trace = None if violated.trace is None else replace(violated.trace, coverage=cov)
+        verdict = replace(violated, coverage=cov, trace=trace)
+    elif counts.holds:
+        # a merged state's runs are covered by the equivalent state explored before it
+        merged = f"; {counts.merged} states merged with equivalent ones" if counts.merged else ""
+        reason = (
+            f"no run violates it ({counts.runs} runs covered, {counts.excluded} "
+            f"excluded by the hypothesis{merged})"
+        )
+        verdict = Verdict(ctx, "holds", reason, cov)
+    else:
+        reason = (
+            "the hypothesis admits no run" if counts.excluded else "no run reaches the conclusion"
+        )
+        verdict = Verdict(ctx, "vacuous", begun.vacuous_reason or reason, cov)
+    if counts.unknown and verdict.status == "holds":
+        reason = f"the solver gave no answer on {counts.unknown} planning call(s)"
+        verdict = Verdict(ctx, "unknown", reason, verdict.coverage)
+    return replace(verdict, seconds=time.monotonic() - job.started)
 
 
 def _decide(
@@ -96,14 +375,10 @@ def _decide(
     mission: Mission,
     planner: CachingPlanner,
     deadline: float | None,
-    on_progress: Callable[[SearchCounts], None] | None,
 ) -> Verdict:
-    spec = ctx.spec
-    if spec.name == "plan":
+    if ctx.spec.name == "plan":
         return _check_plan(ctx, scenario, mission, planner)
-    if spec.name == "recoverability":
-        return _check_recoverability(ctx, scenario, mission, planner, deadline)
-    return _check_search(ctx, scenario, mission, planner, deadline, on_progress)
+    return _check_recoverability(ctx, scenario, mission, planner, deadline)
 
 
 def _check_plan(
@@ -154,7 +429,7 @@ def _violated(
     return Verdict(ctx, "violated", violation.what, coverage, violation=violation, trace=trace)
 
 
-def _search_coverage(counts: SearchCounts, planner: CachingPlanner, spec: PropertySpec) -> Coverage:
+def _search_coverage(counts: SearchCounts, spec: PropertySpec) -> Coverage:
     every = spec.plans == "every-optimal"
     return Coverage(
         "explicit",
@@ -165,41 +440,12 @@ def _search_coverage(counts: SearchCounts, planner: CachingPlanner, spec: Proper
         runs_excluded_by_hypothesis=counts.excluded,
         runs_vacuous=counts.vacuous,
         states=counts.states,
-        solver_calls=planner.solver_calls,
-        cache_hits=planner.hits,
+        solver_calls=counts.solver_calls,
+        cache_hits=counts.cache_hits,
         choice_points=counts.choice_points if every else None,
         choices=counts.choices if every else None,
         merged=counts.merged,
     )
-
-
-def _check_search(
-    ctx: CheckContext,
-    scenario: Scenario,
-    mission: Mission,
-    planner: CachingPlanner,
-    deadline: float | None,
-    on_progress: Callable[[SearchCounts], None] | None,
-) -> Verdict:
-    spec = ctx.spec
-    found, counts = explore(mission, spec, planner, deadline=deadline, on_progress=on_progress)
-    cov = _search_coverage(counts, planner, spec)
-    if found is not None:
-        j = found.judgement
-        violation = Violation(step=j.step, agent=j.agent, what=j.reason)
-        executor = Executor(mission, planner)
-        return _violated(ctx, scenario, mission, executor, found.state, violation, cov)
-    if counts.holds:
-        # a merged state's runs are covered by the equivalent state explored before it
-        merged = f"; {counts.merged} states merged with equivalent ones" if counts.merged else ""
-        reason = (
-            f"no run violates it ({counts.runs} runs covered, {counts.excluded} "
-            f"excluded by the hypothesis{merged})"
-        )
-        return Verdict(ctx, "holds", reason, cov)
-    reason = "the hypothesis admits no run" if counts.excluded else "no run reaches the conclusion"
-    example = _vacuous_reason(mission, spec, planner)
-    return Verdict(ctx, "vacuous", example or reason, cov)
 
 
 def _vacuous_reason(mission: Mission, spec: PropertySpec, planner: CachingPlanner) -> str:
@@ -257,4 +503,13 @@ def _check_recoverability(
     return Verdict(ctx, "holds", reason, cov, profile=found.profile)
 
 
-__all__ = ["check"]
+__all__ = [
+    "Begun",
+    "CheckJob",
+    "CheckedPart",
+    "begin_check",
+    "check",
+    "check_subtree",
+    "conclude_check",
+    "searched",
+]

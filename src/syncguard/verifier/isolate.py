@@ -11,6 +11,10 @@ verdict). A killed worker is replaced by a fresh one for the next check; one tha
 reused, so a scenario is loaded once per worker and the import of z3 is paid once per worker.
 :class:`IsolatedChecker` is the pool of one worker, one check at a time.
 
+What the workers run are units (:mod:`syncguard.verifier.units`): a check's first unit, then
+the subtrees of its search, so one check uses every worker; the units' results give the same
+verdict and bytes whatever the number of workers.
+
 The deadline of a check is ``S`` + :data:`GRACE_SECONDS` after the check is handed to its
 worker, so loading the scenario in the worker, planning τ^0, the search and the answer are all
 inside the budget ``S``; the worker's own cooperative deadline is what is left of ``S`` after
@@ -29,7 +33,6 @@ import signal
 import threading
 import time
 import traceback
-from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
@@ -37,14 +40,18 @@ from multiprocessing.context import SpawnContext
 from multiprocessing.process import BaseProcess
 from typing import Any, Self
 
-from syncguard.scenario import CheckEntry, Scenario, load_scenario
-from syncguard.verifier.check import check
-from syncguard.verifier.properties import planned_by
+from syncguard.scenario import Scenario
 from syncguard.verifier.search import SearchCounts
-from syncguard.verifier.verdict import CheckContext, Coverage, Verdict
-
-TEST_SLEEP_ENV = "SYNCGUARD_TEST_SLEEP"
-"""Environment variable of the test-only sleep hook (seconds, in the worker, before a check)."""
+from syncguard.verifier.units import (
+    TEST_SLEEP_ENV,
+    CheckFailure,
+    Jobs,
+    JobState,
+    Outcome,
+    Task,
+    budget_verdict,
+    run_unit,
+)
 
 GRACE_SECONDS = 0.5
 """How long after its budget (counted from the hand-over of the check to the worker) a check
@@ -57,30 +64,6 @@ budget, and past it the check fails as an internal error."""
 _STOP_SECONDS = 0.5
 """How long idle workers are given to exit by themselves when the pool is closed."""
 
-
-@dataclass(frozen=True)
-class Task:
-    """One check for the worker: the scenario file (with the hash the parent loaded), the
-    ``check:`` entry, and the budget."""
-
-    path: str
-    sha256: str
-    entry: CheckEntry
-    budget_seconds: float | None = None
-
-
-@dataclass(frozen=True)
-class CheckFailure:
-    """A check that gave no verdict because of a bug (an exception in the worker, or the worker
-    died). Never a verdict: the command reports it as an internal error."""
-
-    message: str
-    details: str = ""
-    seconds: float = 0.0
-
-
-Outcome = Verdict | CheckFailure
-"""What a check gives: its verdict, or the failure of a buggy check."""
 
 Progress = Callable[[int, int], None]
 """Called with (runs covered, states explored) while a check runs."""
@@ -121,65 +104,24 @@ def _worker(conn: Connection) -> None:  # pragma: no cover - runs in the child p
     conn.send(("ready",))
     while True:
         try:
-            task = conn.recv()
+            message = conn.recv()
         except (EOFError, OSError):
             return
-        if task is None:
+        if message is None:
             return
-        received = time.monotonic()
+        key, unit = message
+        last = [0.0]
+
+        def progress(counts: SearchCounts, key: int = key, last: list[float] = last) -> None:
+            now = time.monotonic()
+            if now - last[0] >= 0.2:
+                last[0] = now
+                conn.send(("progress", key, counts.runs, counts.states))
+
         try:
-            conn.send(("verdict", _run_task(conn, task, scenarios, received)))
+            conn.send(("answer", key, run_unit(unit, scenarios, progress)))
         except BaseException as exc:
-            conn.send(("error", f"{type(exc).__name__}: {exc}", traceback.format_exc()))
-
-
-def _run_task(
-    conn: Connection, task: Task, scenarios: dict[tuple[str, str], Scenario], received: float
-) -> Verdict:  # pragma: no cover - runs in the child process
-    """Load (or reuse) the scenario and check the task. The check's own budget is what is left
-    of ``task.budget_seconds`` since the task was ``received``: loading counts too."""
-    sleep = os.environ.get(TEST_SLEEP_ENV)
-    if sleep:
-        time.sleep(float(sleep))
-    key = (task.path, task.sha256)
-    scenario = scenarios.get(key)
-    if scenario is None:
-        scenario = load_scenario(task.path)
-        if scenario.sha256 != task.sha256:
-            raise RuntimeError(f"{task.path} changed while it was being verified")
-        scenarios.clear()
-        scenarios[key] = scenario
-    budget = task.budget_seconds
-    if budget is not None and time.monotonic() - received >= budget:
-        return budget_verdict(scenario, task, time.monotonic() - received)
-    last = [0.0]
-
-    def progress(counts: SearchCounts) -> None:
-        now = time.monotonic()
-        if now - last[0] >= 0.2:
-            last[0] = now
-            conn.send(("progress", counts.runs, counts.states))
-
-    return check(
-        scenario,
-        task.entry.spec,
-        budget_seconds=budget,
-        on_progress=progress,
-        expect=task.entry.expect,
-        location=task.entry.location,
-        started=received,  # loading counts against the budget too
-    )
-
-
-def budget_verdict(scenario: Scenario, task: Task, seconds: float) -> Verdict:
-    """The ``unknown`` verdict of a check that was stopped when its budget ran out."""
-    entry = task.entry
-    mission = planned_by(scenario.mission, entry.spec.algorithm)
-    ctx = CheckContext.of(
-        scenario, entry.spec, mission, expect=entry.expect, location=entry.location
-    )
-    reason = f"budget of {task.budget_seconds:g} s exhausted"
-    return Verdict(ctx, "unknown", reason, Coverage("explicit", complete=False), seconds=seconds)
+            conn.send(("error", key, f"{type(exc).__name__}: {exc}", traceback.format_exc()))
 
 
 @contextlib.contextmanager
@@ -207,37 +149,35 @@ def _sigint_ignored_by_children() -> Iterator[None]:
 
 
 class _Worker:
-    """One worker process, its pipe, and the check it holds (if any).
-
-    A worker holds a check from the moment the check is given to it — while it starts up, if
-    it was started for that check — until the outcome; ``handed`` is when the check was sent
-    and ``deadline`` when the worker is killed if it has not answered.
-    """
+    """One worker process, its pipe, and the unit it runs (if any)."""
 
     def __init__(self, proc: BaseProcess, conn: Connection) -> None:
         self.proc = proc
         self.conn = conn
         self.start_deadline = time.monotonic() + START_SECONDS
         self.ready = False
+        self.unit: int | None = None
+        """The key of the unit it runs."""
         self.job: int | None = None
-        self.given = 0.0
-        self.handed = 0.0
-        self.deadline: float | None = None
+        """The check of that unit."""
 
-    def next_deadline(self) -> float | None:
+    def next_deadline(self, jobs: Jobs) -> float | None:
         """When the loop must look at this worker even if it says nothing."""
         if not self.ready:
             return self.start_deadline
-        return self.deadline if self.job is not None else None
+        if self.job is None:
+            return None
+        return jobs.jobs[self.job].deadline(GRACE_SECONDS)
 
 
 class CheckPool:
     """Runs checks in up to ``jobs`` worker processes with hard time budgets per check.
 
-    Use as a context manager; :meth:`run_all` checks a list of tasks, handing them out in their
-    order to whichever worker is free. Workers that survive are kept for the next
-    :meth:`run_all` and stopped by :meth:`close`. ``KeyboardInterrupt`` (or any exception,
-    e.g. raised by a callback) while checks run kills every worker and propagates.
+    Use as a context manager; :meth:`run_all` checks a list of tasks: their units
+    (:class:`~syncguard.verifier.units.Jobs`) go to whichever worker is free, in order.
+    Workers that survive are kept for the next :meth:`run_all` and stopped by
+    :meth:`close`. ``KeyboardInterrupt`` (or any exception, e.g. raised by a callback) while
+    checks run kills every worker and propagates.
 
     Parameters
     ----------
@@ -267,7 +207,7 @@ class CheckPool:
         """Stop the workers: idle ones are asked to exit and given a moment, then every one
         still running is killed."""
         for w in self._workers:
-            if w.job is None and w.proc.is_alive():
+            if w.unit is None and w.proc.is_alive():
                 with contextlib.suppress(OSError):
                     w.conn.send(None)
         until = time.monotonic() + _STOP_SECONDS
@@ -327,18 +267,20 @@ class CheckPool:
     ) -> list[Done]:
         """Check every ``(scenario, task)`` of ``work`` (``task`` of the loaded ``scenario``).
 
-        Checks are given out in their order, each to a free worker, or to a new one while
-        fewer than :attr:`jobs` run (its start-up, up to :data:`START_SECONDS`, is outside the
-        budget). From the moment a task is handed to its worker, the check has
-        ``task.budget_seconds`` (if set) plus :data:`GRACE_SECONDS` before that worker is
-        killed; a killed or dead worker is replaced for the next check.
+        The checks' units are given out in order (a check's subtrees before later checks),
+        each to a free worker, or to a new one while fewer than :attr:`jobs` run (its
+        start-up, up to :data:`START_SECONDS`, is outside the budget). From the moment a
+        check's first unit is handed to a worker, the check has ``task.budget_seconds`` (if
+        set) plus :data:`GRACE_SECONDS` before the workers running its units are killed; a
+        killed or dead worker is replaced for the next unit. When a check's outcome is known,
+        workers still running units of it that are no longer needed are killed.
 
         Parameters
         ----------
         work
             The checks, in the order they are given out.
         on_start
-            Called with a check's index when it is given a worker.
+            Called with a check's index when it is first given a worker.
         on_progress
             Called with (index, runs covered, states explored) while a check runs.
         on_done
@@ -349,62 +291,68 @@ class CheckPool:
         list[Done]
             The finished checks in the order of ``work``.
         """
+        jobs = Jobs(list(work))
         done: list[Done | None] = [None] * len(work)
-        pending = deque(range(len(work)))
 
-        def finish(w: _Worker | None, index: int, outcome: Outcome, given: float) -> None:
-            if w is not None:
-                w.job, w.deadline = None, None
-            done[index] = result = Done(index, outcome, time.monotonic() - given)
+        def settle(state: JobState | None, stop: set[int]) -> None:
+            for w in list(self._workers):
+                if w.unit is not None and w.unit in stop:
+                    jobs.forget(w.unit)
+                    self._drop(w)
+            if state is None or state.outcome is None:
+                return
+            given = state.given if state.given is not None else time.monotonic()
+            done[state.index] = result = Done(state.index, state.outcome, time.monotonic() - given)
             if on_done is not None:
                 on_done(result)
 
         def hand_over(w: _Worker) -> None:
-            assert w.job is not None
-            task = work[w.job][1]
-            # the budget runs from the hand-over: loading in the worker, τ^0, the search and
-            # the answer are all inside it (the worker's own start-up is not)
-            w.handed = time.monotonic()
-            if task.budget_seconds is not None:
-                w.deadline = w.handed + task.budget_seconds + GRACE_SECONDS
+            job = jobs.next_job()
+            if job is None:
+                return
+            if on_start is not None and jobs.jobs[job].given is None:
+                on_start(job)
+            key, unit = jobs.take(time.monotonic())
+            w.unit, w.job = key, unit.job
             try:
-                w.conn.send(task)
+                w.conn.send((key, unit))
             except OSError:
                 died(w)
 
+        def failed(w: _Worker, failure: CheckFailure) -> None:
+            key = w.unit
+            w.unit = w.job = None
+            if key is not None:
+                settle(*jobs.fail(key, failure))
+
         def died(w: _Worker) -> None:
-            index, ready, given = w.job, w.ready, w.given
             w.proc.join(0.5)  # its pipe may close before it is reaped: wait for its exit code
             code = self._drop(w)
-            if index is None:
-                return  # an idle worker: nothing lost, a new one is started when needed
-            if not ready:
-                failure = CheckFailure(f"the checking process did not start (exit {code})")
-                finish(None, index, failure, given)
-            else:
-                seconds = time.monotonic() - w.handed
-                message = f"the checking process died (exit code {code})"
-                finish(None, index, CheckFailure(message, seconds=seconds), given)
+            if not w.ready:
+                self._start_failed(
+                    jobs, f"the checking process did not start (exit {code})", settle
+                )
+            elif w.unit is not None:
+                failed(w, CheckFailure(f"the checking process died (exit code {code})"))
 
         def give_out() -> None:
             for w in list(self._workers):
-                if w.ready and w.job is None and pending:
+                if w.ready and w.unit is None and jobs.pending:
                     if not w.proc.is_alive():  # died while idle
                         self._drop(w)
                         continue
-                    w.job, w.given = pending.popleft(), time.monotonic()
-                    if on_start is not None:
-                        on_start(w.job)
                     hand_over(w)
-            while pending and len(self._workers) < self.jobs:
-                index, given = pending.popleft(), time.monotonic()
-                if on_start is not None:
-                    on_start(index)
+            starting = sum(1 for w in self._workers if not w.ready)
+            while jobs.pending and starting < jobs.waiting() and len(self._workers) < self.jobs:
+                job = jobs.next_job()
+                if job is not None and on_start is not None and jobs.jobs[job].given is None:
+                    on_start(job)
+                    jobs.given_at(job, time.monotonic())
                 spawned = self._spawn()
                 if isinstance(spawned, str):
-                    finish(None, index, CheckFailure(spawned), given)
-                    continue
-                spawned.job, spawned.given = index, given
+                    self._start_failed(jobs, spawned, settle)
+                    break
+                starting += 1
 
         def receive(w: _Worker) -> None:
             try:
@@ -415,59 +363,78 @@ class CheckPool:
             kind = message[0]
             if kind == "ready":
                 w.ready = True
-                if w.job is not None:
-                    hand_over(w)
-            elif w.job is None:
+                hand_over(w)
+                return
+            if w.unit is None or message[1] != w.unit:
                 return  # nothing is expected of an idle worker
-            elif kind == "progress":
-                if on_progress is not None:
-                    on_progress(w.job, int(message[1]), int(message[2]))
-            elif kind == "verdict":
-                verdict: Verdict = message[1]
-                finish(w, w.job, verdict, w.given)
+            if kind == "progress":
+                total = jobs.progress(w.unit, int(message[2]), int(message[3]))
+                if total is not None and on_progress is not None:
+                    on_progress(*total)
+                return
+            key = w.unit
+            w.unit = w.job = None
+            if kind == "answer":
+                settle(*jobs.answer(key, message[2]))
             else:
-                seconds = time.monotonic() - w.handed
-                failure = CheckFailure(str(message[1]), str(message[2]), seconds)
-                finish(w, w.job, failure, w.given)
+                failure = CheckFailure(str(message[2]), str(message[3]))
+                settle(*jobs.fail(key, failure))
 
         def overdue(w: _Worker, now: float) -> None:
-            limit = w.next_deadline()
+            limit = w.next_deadline(jobs)
             if limit is None or now <= limit:
                 return
-            index, given, ready, handed = w.job, w.given, w.ready, w.handed
-            code = self._drop(w)
-            if index is None:
-                return
-            if not ready:
-                failure = CheckFailure(f"the checking process did not start (exit {code})")
-                finish(None, index, failure, given)
-            else:
-                verdict = budget_verdict(work[index][0], work[index][1], now - handed)
-                finish(None, index, verdict, given)
+            if not w.ready:
+                code = self._drop(w)
+                self._start_failed(
+                    jobs, f"the checking process did not start (exit {code})", settle
+                )
+            elif w.job is not None:
+                settle(*jobs.expire(w.job, now))
 
         try:
-            while True:
+            while not jobs.done():
                 give_out()
-                if not any(w.job is not None for w in self._workers) and not pending:
+                if jobs.done():
                     break
-                limits = [t for w in self._workers if (t := w.next_deadline()) is not None]
+                if not self._workers:
+                    continue  # a start failed: give_out fails the next check or starts again
+                limits = [t for w in self._workers if (t := w.next_deadline(jobs)) is not None]
                 timeout = None if not limits else max(0.0, min(limits) - time.monotonic())
                 waiting: list[Any] = [w.conn for w in self._workers]
                 waiting += [w.proc.sentinel for w in self._workers]
                 ready = set(wait(waiting, timeout))
                 for w in list(self._workers):
+                    if w not in self._workers:
+                        continue  # dropped meanwhile
                     if w.conn in ready:
                         receive(w)
                     elif w.proc.sentinel in ready and not w.conn.poll():
                         died(w)
                 now = time.monotonic()
                 for w in list(self._workers):
-                    overdue(w, now)
+                    if w in self._workers:
+                        overdue(w, now)
         except BaseException:
             self.kill()
             raise
         assert all(d is not None for d in done)
         return [d for d in done if d is not None]
+
+    def _start_failed(
+        self,
+        jobs: Jobs,
+        reason: str,
+        settle: Callable[[JobState | None, set[int]], None],
+    ) -> None:
+        """A worker could not start: the next check waiting for one fails (when no worker is
+        left to take it), so a machine that cannot start workers ends the run."""
+        if any(w.ready for w in self._workers):
+            return
+        job = jobs.next_job()
+        if job is None:
+            return
+        settle(*jobs.abandon(job, CheckFailure(reason)))
 
 
 class IsolatedChecker(CheckPool):

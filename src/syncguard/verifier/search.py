@@ -13,9 +13,10 @@ from the prefixes the lower passes left instead of walking them again.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 
 from syncguard.executor import ExecState, Executor
@@ -45,11 +46,41 @@ class SearchCounts:
     merged: int = 0
     """States not explored again because an equivalent one was (the same key, see
     :func:`merge_key`, and the same judgement)."""
+    solver_calls: int = 0
+    """Distinct planning problems the part's planner was asked (first asked in this part)."""
+    cache_hits: int = 0
+    """Planning calls its planner answered from its cache."""
+    unknown: int = 0
+    """Planning calls the solver could not answer."""
+
+    def add(self, other: SearchCounts) -> None:
+        """Add ``other``'s counts to these (the counts of two disjoint parts of a search)."""
+        self.runs += other.runs
+        self.states += other.states
+        self.excluded += other.excluded
+        self.vacuous += other.vacuous
+        self.holds += other.holds
+        for events, runs in other.sequences_by_events.items():
+            self.sequences_by_events[events] = self.sequences_by_events.get(events, 0) + runs
+        self.choice_points += other.choice_points
+        self.choices += other.choices
+        self.merged += other.merged
+        self.solver_calls += other.solver_calls
+        self.cache_hits += other.cache_hits
+        self.unknown += other.unknown
 
     def branched(self, branches: int) -> None:
         if branches > 1:
             self.choice_points += 1
             self.choices += branches
+
+
+def sum_counts(parts: Iterable[SearchCounts]) -> SearchCounts:
+    """The counts of disjoint parts of a search, added up."""
+    total = SearchCounts()
+    for part in parts:
+        total.add(part)
+    return total
 
 
 class FoldedTailRead(Exception):
@@ -93,10 +124,228 @@ def event_combinations(
                 yield tuple(combo)
 
 
-def explore(
+@dataclass(frozen=True)
+class Subtree:
+    """The runs whose first disturbance is ``events`` (one or more events at the same step)
+    right after ``prefix``, a state of the undisturbed pass: one unit of work of a split
+    search. ``index`` is its place in the order of :func:`split`; ``folded`` says that
+    ``prefix``'s plan stood for several optimal plans (``plans: every-optimal`` with free
+    tails folded), so a part must check the folded tails as the whole search would."""
+
+    index: int
+    prefix: ExecState
+    events: tuple[DisturbanceEvent, ...]
+    folded: bool = False
+
+
+@dataclass(frozen=True)
+class Split:
+    """The undisturbed pass of a search and the subtrees it leaves: a violation found there
+    (no subtree is then needed), its counts, and the subtrees in the search's order."""
+
+    found: Found | None
+    counts: SearchCounts
+    subtrees: tuple[Subtree, ...]
+
+
+@dataclass(frozen=True)
+class PartResult:
+    """What one subtree gave (:func:`explore_subtree`): its first violating run (fewest
+    events, then depth first) among runs of at most ``cap`` events, or ``None``, and the
+    counts of each pass it made (by number of events). A pass is exhaustive unless it found
+    that run, and the passes come in order, so the counts of a pass do not depend on the
+    cap the subtree was given, nor on anything outside the subtree."""
+
+    index: int
+    cap: int
+    found: Found | None
+    passes: dict[int, SearchCounts]
+
+
+def max_events_of(mission: Mission, spec: PropertySpec) -> int:
+    """How many events a run of ``spec``'s search may have (0 under perfect execution)."""
+    env = mission.envelope
+    return env.max_events if (env is not None and spec.disturbed) else 0
+
+
+def split(
     mission: Mission,
     spec: PropertySpec,
     planner: CachingPlanner,
+    *,
+    deadline: float | None = None,
+    on_progress: Callable[[SearchCounts], None] | None = None,
+) -> Split:
+    """The undisturbed pass (every run with no event) and the subtrees of the disturbed runs,
+    by their first disturbance.
+
+    The subtrees are listed in the depth-first order of the tree of all sequences (at a
+    state: no event first, then :func:`event_combinations`): below a state of the
+    undisturbed pass, the subtrees of its descendants come before its own, since its
+    no-event child holds them; its own come in the order of the combinations. In that tree a
+    subtree is a contiguous block, so the first violating run of the whole search (fewest
+    events, then depth first) is the first, by (events, index), of the subtrees' own first
+    violating runs (:func:`first_found`).
+
+    Raises
+    ------
+    BudgetExceeded
+        When ``deadline`` passes.
+    """
+    search = _Search(Executor(mission, planner), planner, spec, deadline, on_progress)
+    every = spec.plans == "every-optimal"
+    roots = search.executor.init_branches() if every else (search.executor.init(),)
+    max_events = max_events_of(mission, spec)
+    with search.pass_of(0):
+        search.coverage.branched(len(roots))
+        forest = search.walk(roots, 0, collect=max_events > 0)
+    if search.found is not None:
+        return Split(search.found, search.coverage, ())
+    folded: set[object] = getattr(planner, "folded", set())
+    subtrees: list[Subtree] = []
+
+    def visit(node: _Prefix) -> None:
+        for below in node.below:
+            visit(below)
+        state = node.state
+        for combo in event_combinations(search.executor, state, max_events):
+            subtrees.append(Subtree(len(subtrees), state, combo, state.plan in folded))
+
+    for node in forest:
+        visit(node)
+    return Split(None, search.coverage, tuple(subtrees))
+
+
+def explore_subtree(
+    mission: Mission,
+    spec: PropertySpec,
+    planner: CachingPlanner,
+    subtree: Subtree,
+    *,
+    cap: int | None = None,
+    deadline: float | None = None,
+    on_progress: Callable[[SearchCounts], None] | None = None,
+) -> PartResult:
+    """Every run of ``subtree`` with at most ``cap`` events (default: the envelope's
+    ``max_events``), in passes of exactly ``len(subtree.events)``, …, ``cap`` events, each
+    depth first, until the first violating run. States are merged within the subtree only
+    (:func:`merge_key`), so what a subtree covers and counts does not depend on which other
+    subtrees ran before it, or where; ``planner`` must be the subtree's own (its counts are
+    the subtree's).
+
+    Raises
+    ------
+    BudgetExceeded
+        When ``deadline`` passes.
+    FoldedTailRead
+        As the whole search would raise it.
+    """
+    search = _Search(Executor(mission, planner), planner, spec, deadline, on_progress)
+    if subtree.folded and subtree.prefix.plan is not None:
+        folded: set[object] | None = getattr(planner, "folded", None)
+        if folded is not None:
+            folded.add(subtree.prefix.plan)
+    size = len(subtree.events)
+    top = max_events_of(mission, spec) if cap is None else cap
+    with search.pass_of(size):
+        try:
+            seeds = successors(
+                search.executor,
+                subtree.prefix,
+                subtree.events,
+                every=search.every,
+                counts=search.coverage,
+            )
+        except DisturbanceError:
+            # this combination cannot happen (e.g. it disables a step)
+            return PartResult(subtree.index, top, None, search.passes)
+        forest = search.walk(seeds, size, collect=size < top)
+    for exact in range(size + 1, top + 1):
+        if search.found is not None:
+            break
+        with search.pass_of(exact):
+            forest = search.extend(forest, exact, collect=exact < top)
+    return PartResult(subtree.index, top, search.found, search.passes)
+
+
+def first_found(results: Iterable[PartResult]) -> PartResult | None:
+    """The subtree result holding the search's first violating run: fewest events, then the
+    subtree's index (``None`` if no subtree has one)."""
+    best: PartResult | None = None
+    for r in results:
+        if r.found is not None and (
+            best is None
+            or best.found is None
+            or (len(r.found.events), r.index) < (len(best.found.events), best.index)
+        ):
+            best = r
+    return best
+
+
+def cap_of(subtree: Subtree, best: PartResult | None, max_events: int) -> int:
+    """The most events per run ``subtree`` must still be explored with, given the first
+    violating run found so far (``best``): every pass below that run's number of events
+    ``n`` (a run with fewer events would come first), and pass ``n`` itself only before the
+    subtree that holds it (an earlier subtree's run would come first). Below
+    ``len(subtree.events)`` the subtree is not needed at all."""
+    if best is None or best.found is None:
+        return max_events
+    n = len(best.found.events)
+    return n if subtree.index < best.index else n - 1
+
+
+def needed(subtree: Subtree, best: PartResult | None, max_events: int) -> bool:
+    """Whether ``subtree`` may still hold runs that count (:func:`cap_of`)."""
+    return cap_of(subtree, best, max_events) >= len(subtree.events)
+
+
+def complete(subtrees: Sequence[Subtree], results: dict[int, PartResult], max_events: int) -> bool:
+    """Whether ``results`` decide the search: every subtree still :func:`needed` has a
+    result made with a cap at least :func:`cap_of` (or that stopped at a violating run, which
+    has at least as many events as the first one)."""
+    best = first_found(results.values())
+    for t in subtrees:
+        cap = cap_of(t, best, max_events)
+        if cap < len(t.events):
+            continue
+        r = results.get(t.index)
+        if r is None or (r.cap < cap and r.found is None):
+            return False
+    return True
+
+
+def counted(
+    split_: Split, results: dict[int, PartResult], max_events: int
+) -> tuple[Found | None, SearchCounts]:
+    """The search's first violating run and its counts: the undisturbed pass's, every
+    subtree's passes below that run's number of events ``n``, and pass ``n`` of the subtrees
+    up to the one that holds the run (everything, when no run violates): what the search
+    made in the order of one process, whichever subtrees ran, with which caps, and where.
+
+    Raises
+    ------
+    ValueError
+        When ``results`` do not decide the search (:func:`complete`).
+    """
+    if split_.found is not None:
+        return split_.found, split_.counts
+    if not complete(split_.subtrees, results, max_events):
+        raise ValueError("the subtrees' results do not decide the search yet")
+    best = first_found(results.values())
+    total = sum_counts([split_.counts])
+    for r in results.values():
+        # the run's own subtree counts its pass n up to the run
+        last = max_events if r is best else cap_of(split_.subtrees[r.index], best, max_events)
+        for exact, counts in r.passes.items():
+            if exact <= last:
+                total.add(counts)
+    return (None if best is None else best.found), total
+
+
+def explore(
+    mission: Mission,
+    spec: PropertySpec,
+    new_planner: Callable[[], CachingPlanner],
     *,
     deadline: float | None = None,
     on_progress: Callable[[SearchCounts], None] | None = None,
@@ -104,13 +353,11 @@ def explore(
     """Explore every run of ``mission`` (disturbance sequences of the envelope, or only the
     undisturbed run when ``spec`` assumes perfect execution) and judge each.
 
-    The runs are explored in passes of exactly 0, 1, …, ``max_events`` events, each pass in
-    the depth-first order of the tree of all sequences (at a state: no event first, then the
-    combinations of :func:`event_combinations`), so the first violating run found has the
-    fewest events and is the first such run in that order. A pass does not walk the states
-    of the lower passes again: it starts from the prefix tree they left (:class:`_Prefix`),
-    the states at which events can still be placed. A state whose key (:func:`merge_key`,
-    and its judgement) equals that of one already explored is not explored again.
+    The undisturbed pass first, then the subtrees of :func:`split` one after the other, in
+    their order, each with a planner of its own (from ``new_planner``, so its counts are its
+    own) and the cap :func:`cap_of` gives at that point, skipping those no longer needed:
+    the counts are those of :func:`counted`, the same as when the subtrees run on several
+    workers.
 
     Returns
     -------
@@ -122,18 +369,23 @@ def explore(
     BudgetExceeded
         When ``deadline`` (a ``time.monotonic()`` value) passes.
     """
-    search = _Search(Executor(mission, planner), spec, deadline, on_progress)
-    every = spec.plans == "every-optimal"
-    roots = search.executor.init_branches() if every else (search.executor.init(),)
-    env = mission.envelope
-    max_events = env.max_events if (env is not None and spec.disturbed) else 0
-    search.coverage.branched(len(roots))
-    forest = search.walk(roots, 0, collect=max_events > 0)
-    for exact in range(1, max_events + 1):
-        if search.found is not None:
-            break
-        forest = search.extend(forest, exact, collect=exact < max_events)
-    return search.found, search.coverage
+    top = max_events_of(mission, spec)
+    split_ = split(mission, spec, new_planner(), deadline=deadline, on_progress=on_progress)
+    results: dict[int, PartResult] = {}
+    if split_.found is None:
+        for subtree in split_.subtrees:
+            cap = cap_of(subtree, first_found(results.values()), top)
+            if cap >= len(subtree.events):
+                results[subtree.index] = explore_subtree(
+                    mission,
+                    spec,
+                    new_planner(),
+                    subtree,
+                    cap=cap,
+                    deadline=deadline,
+                    on_progress=on_progress,
+                )
+    return counted(split_, results, top)
 
 
 def merge_key(mission: Mission, spec: PropertySpec, state: ExecState) -> object:
@@ -207,20 +459,41 @@ class _Search:
     def __init__(
         self,
         executor: Executor,
+        planner: CachingPlanner,
         spec: PropertySpec,
         deadline: float | None,
         on_progress: Callable[[SearchCounts], None] | None,
     ) -> None:
         self.executor = executor
+        self.planner = planner
         self.mission = executor.mission
         self.spec = spec
         self.every = spec.plans == "every-optimal"
         self.deadline = deadline
         self.on_progress = on_progress
+        self.passes: dict[int, SearchCounts] = {}
         self.coverage = SearchCounts()
+        """The counts of the pass being made (:meth:`pass_of`)."""
         self.found: Found | None = None
         # the key holds the number of events, so keys of different passes never meet
         self.seen: set[object] = set()
+
+    @contextlib.contextmanager
+    def pass_of(self, exact: int) -> Iterator[None]:
+        """Count what the block does as pass ``exact``, the planner's new problems included."""
+        self.coverage = counts = self.passes.setdefault(exact, SearchCounts())
+        planner = self.planner
+        before = (planner.solver_calls, planner.hits, planner.unknown)
+        try:
+            yield
+        finally:
+            counts.solver_calls += planner.solver_calls - before[0]
+            counts.cache_hits += planner.hits - before[1]
+            counts.unknown += planner.unknown - before[2]
+
+    def total(self) -> SearchCounts:
+        """The counts of every pass so far (what progress shows)."""
+        return sum_counts(self.passes.values())
 
     def extend(self, forest: list[_Prefix], exact: int, *, collect: bool) -> list[_Prefix]:
         """Pass ``exact``: below every prefix state, depth first, the combinations that bring
@@ -280,7 +553,7 @@ class _Search:
             if self.deadline is not None and time.monotonic() > self.deadline:
                 raise BudgetExceeded("time budget exhausted")
             if self.on_progress is not None and coverage.states % 64 == 0:
-                self.on_progress(coverage)
+                self.on_progress(self.total())
             if verdict == PENDING and state.finished:
                 raise AssertionError("a finished run must be judged")
             if verdict != PENDING or state.finished:

@@ -1,0 +1,169 @@
+"""``verify --scheduler ADDRESS``: the checks' units on a Dask cluster — a scheduler and two
+workers started as separate processes on the loopback address — give the report and the traces
+that local workers give, for one worker or several (docs/verify.md, "On a Dask cluster"); a
+scheduler that cannot be reached is bad input, said in one line.
+
+Also here: a search split into many subtrees (two events per run) gives the same bytes with 1,
+2 and 4 local workers.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+distributed = pytest.importorskip("distributed")
+
+ROOT = Path(__file__).parents[1]
+EXAMPLES = ROOT / "tests" / "data" / "examples"
+FILES = [
+    str(ROOT / "case_studies" / "fig2_demo" / "scenario.yaml"),
+    str(ROOT / "benchmarks" / "search_two_events.yaml"),
+    str(EXAMPLES / "e1_line_depot.yaml"),
+    str(EXAMPLES / "e3_no_energy.yaml"),
+]
+"""Quick files with holds, violated and vacuous verdicts, traces, and two-event envelopes."""
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ, SYNCGUARD_NO_CACHE="1")
+    env.pop("SYNCGUARD_SCHEDULER", None)
+    env.pop("SYNCGUARD_JOBS", None)
+    return env
+
+
+def _dask(*args: str, log: Path) -> subprocess.Popen[bytes]:
+    with log.open("wb") as out:
+        return subprocess.Popen(
+            [sys.executable, "-m", "distributed.cli." + args[0], *args[1:]],
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            env=_env(),
+            start_new_session=True,
+        )
+
+
+@pytest.fixture(scope="module")
+def scheduler(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """A scheduler and two one-thread workers, each its own process, on 127.0.0.1."""
+    work = tmp_path_factory.mktemp("cluster")
+    info = work / "scheduler.json"
+    procs = [
+        _dask(
+            "dask_scheduler",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            "0",
+            "--no-dashboard",
+            "--scheduler-file",
+            str(info),
+            log=work / "scheduler.log",
+        )
+    ]
+    try:
+        until = time.monotonic() + 60
+        while not info.exists() and time.monotonic() < until:
+            time.sleep(0.2)
+        assert info.exists(), (work / "scheduler.log").read_text()
+        address = json.loads(info.read_text())["address"]
+        for i in range(2):
+            procs.append(
+                _dask(
+                    "dask_worker",
+                    address,
+                    "--nthreads",
+                    "1",
+                    "--nworkers",
+                    "1",
+                    "--no-dashboard",
+                    log=work / f"worker{i}.log",
+                )
+            )
+        with distributed.Client(address, timeout=60, set_as_default=False) as client:
+            client.wait_for_workers(2, timeout=120)
+        yield address
+    finally:
+        for proc in reversed(procs):
+            proc.terminate()
+        for proc in procs:
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(10)
+
+
+def _verify(here: Path, *args: str) -> tuple[int, str, str, dict[str, bytes]]:
+    """``verify FILES --format json ARGS`` in ``here`` (the same relative --out-dir every
+    time, since the report names the traces): exit code, report, stderr, traces."""
+    here.mkdir()
+    done = subprocess.run(
+        [sys.executable, "-m", "syncguard", "verify", *FILES, "--format", "json", *args],
+        cwd=here,
+        capture_output=True,
+        text=True,
+        env=_env(),
+        check=False,
+        timeout=600,
+    )
+    traces = here / "syncguard-traces"
+    written = {p.name: p.read_bytes() for p in sorted(traces.iterdir())} if traces.is_dir() else {}
+    return done.returncode, done.stdout, done.stderr, written
+
+
+def test_a_cluster_gives_the_bytes_of_local_workers(scheduler: str, tmp_path: Path) -> None:
+    local = _verify(tmp_path / "local", "--jobs", "1")
+    cluster = _verify(tmp_path / "cluster", "--scheduler", scheduler)
+    assert local[0] == 1, local[2]  # fig2's violations
+    assert len(local[3]) >= 8
+    assert cluster[0] == local[0], cluster[2]
+    assert cluster[1] == local[1]
+    assert cluster[3] == local[3]
+
+
+def test_the_env_var_names_the_scheduler(scheduler: str, tmp_path: Path) -> None:
+    here = tmp_path / "env"
+    here.mkdir()
+    done = subprocess.run(
+        [sys.executable, "-m", "syncguard", "verify", FILES[3], "--format", "json"],
+        cwd=here,
+        capture_output=True,
+        text=True,
+        env=dict(_env(), SYNCGUARD_SCHEDULER=scheduler),
+        check=False,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert [c["status"] for c in json.loads(done.stdout)] == ["holds", "holds"] or done.stdout
+
+
+def test_an_unreachable_scheduler_is_bad_input(tmp_path: Path) -> None:
+    here = tmp_path / "none"
+    here.mkdir()
+    done = subprocess.run(
+        [sys.executable, "-m", "syncguard", "verify", FILES[3], "--scheduler", "tcp://127.0.0.1:9"],
+        cwd=here,
+        capture_output=True,
+        text=True,
+        env=_env(),
+        check=False,
+        timeout=300,
+    )
+    assert done.returncode == 2, done.stderr
+    assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in done.stderr
+    assert "Traceback" not in done.stderr
+    assert not (here / "syncguard-traces").exists()
+
+
+def test_many_subtrees_give_the_same_bytes_with_1_2_and_4_workers(tmp_path: Path) -> None:
+    outputs = [_verify(tmp_path / jobs, "--jobs", jobs) for jobs in ("1", "2", "4")]
+    assert outputs[0][0] == 1, outputs[0][2]
+    assert outputs[0][1:] == outputs[1][1:] == outputs[2][1:]
