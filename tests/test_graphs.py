@@ -347,47 +347,55 @@ def test_missing_dot_in_process(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
     assert (tmp_path / "plans.dot").read_text("utf-8").startswith("digraph plan_versions {")
 
 
-def test_missing_dot_command_exits_2(tmp_path: Path) -> None:
-    """``render`` with no graphviz on PATH: exit 2, how to install, the .dot source written."""
+def _run_without_graphviz(tmp_path: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    """``python -m syncguard ARGS`` with a ``PATH`` that holds no graphviz program."""
     empty = tmp_path / "empty-bin"
-    empty.mkdir()
-    out = tmp_path / "map.png"
-    env = {**os.environ, "PATH": str(empty)}
-    proc = subprocess.run(
-        [sys.executable, "-m", "syncguard", "render", str(ROAD), "-o", str(out)],
-        env=env,
-        capture_output=True,
-        text=True,
-        check=False,
-        timeout=120,
-    )
-    assert proc.returncode == 2, proc.stderr
-    err = " ".join(proc.stderr.split())
-    assert "apt-get install graphviz" in err
-    assert "brew install graphviz" in err
-    assert "graphviz.org" in err
-    assert not out.exists()
-    dot = tmp_path / "map.dot"
-    assert dot.read_text("utf-8").startswith("graph scenario {")
-    assert str(dot) in err.replace(" ", "") or "map.dot" in err
-
-
-def test_missing_dot_trace_render_exits_2(tmp_path: Path) -> None:
-    """``trace render TRACE -o plans.svg`` with no graphviz on PATH: exit 2 (not an internal
-    error), how to install it, and the .dot source written instead."""
-    empty = tmp_path / "empty-bin"
-    empty.mkdir()
-    trace = sorted((ROOT / "case_studies" / "fig2_demo" / "traces").glob("*.trace.json"))[0]
-    out = tmp_path / "plans.svg"
-    proc = subprocess.run(
-        [sys.executable, "-m", "syncguard", "trace", "render", str(trace), "-o", str(out)],
+    empty.mkdir(exist_ok=True)
+    return subprocess.run(
+        [sys.executable, "-m", "syncguard", *args],
         env={**os.environ, "PATH": str(empty)},
         capture_output=True,
         text=True,
         check=False,
         timeout=120,
     )
+
+
+def _assert_missing_graphviz(proc: subprocess.CompletedProcess[str], out: Path) -> None:
+    """Exit 2, the message (graphviz missing, nothing written, the ``.dot`` to use instead, how
+    to install graphviz), nothing on standard output, and no file written: neither ``out`` nor
+    the ``.dot`` source next to it that older versions wrote unasked."""
     assert proc.returncode == 2, proc.stderr
-    assert "apt-get install graphviz" in " ".join(proc.stderr.split())
-    assert not out.exists()
-    assert (tmp_path / "plans.dot").read_text("utf-8").startswith("digraph")
+    assert "Traceback" not in proc.stderr and "internal error" not in proc.stderr
+    err = " ".join(proc.stderr.split())
+    assert err.startswith(f"syncguard: {out}: graphviz is missing (its program "), err
+    assert "was not found), so nothing was written" in err
+    assert f"use -o {out.with_suffix('.dot')} for the graphviz source" in err
+    assert "apt-get install graphviz" in err
+    assert "brew install graphviz" in err
+    assert "graphviz.org" in err
+    assert proc.stdout == ""
+    assert sorted(p.name for p in out.parent.iterdir()) == ["empty-bin"]
+
+
+def test_missing_dot_command_exits_2(tmp_path: Path) -> None:
+    """``render -o map.png`` with no graphviz on PATH: exit 2, what to do instead, and no file
+    written (not the ``map.dot`` it used to write next to the requested file)."""
+    out = tmp_path / "map.png"
+    proc = _run_without_graphviz(tmp_path, "render", str(ROAD), "-o", str(out))
+    _assert_missing_graphviz(proc, out)
+
+
+def test_missing_dot_trace_render_exits_2(tmp_path: Path) -> None:
+    """``trace render TRACE -o plans.svg`` with no graphviz on PATH: exit 2 (not an internal
+    error), what to do instead, and no file written (not a ``plans.dot``)."""
+    trace = sorted((ROOT / "case_studies" / "fig2_demo" / "traces").glob("*.trace.json"))[0]
+    out = tmp_path / "plans.svg"
+    proc = _run_without_graphviz(tmp_path, "trace", "render", str(trace), "-o", str(out))
+    _assert_missing_graphviz(proc, out)
+    assert "its program 'dot' was not found" in " ".join(proc.stderr.split())
+    # the suggestion works without graphviz
+    dot = out.with_suffix(".dot")
+    proc = _run_without_graphviz(tmp_path, "trace", "render", str(trace), "-o", str(dot))
+    assert proc.returncode == 0, proc.stderr
+    assert dot.read_text("utf-8").startswith("digraph plan_versions {")

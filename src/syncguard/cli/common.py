@@ -1,24 +1,37 @@
-"""Helpers shared by the commands: loading a scenario, writing files and pictures.
+"""Helpers shared by the commands: loading a scenario, writing files and pictures, Ctrl-C.
 
 Each turns what :mod:`syncguard.scenario` and :mod:`syncguard.views` raise into the command's
-output and exit code: the message on standard error and exit 2.
+output and exit code: the message on standard error and exit 2 (130 for Ctrl-C).
+
+Every file a command writes goes through :func:`write_file` (or, for pictures,
+:func:`render_or_exit`): a path that cannot be written is exit 2 with a message that names it,
+never a traceback or exit 4, and nothing is half-written (a temporary file in the target's
+directory, renamed over it). A path is checked with :func:`check_directory` before long work,
+and :func:`check_graphviz` refuses an ``.svg``/``.png`` before anything is written when the
+graphviz program is missing, so no file the user did not name is ever written.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
-from collections.abc import Callable
+import os
+import shutil
+import stat
+import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
 
 import typer
 
 from syncguard.cli import output
-from syncguard.cli.exit_codes import BAD_INPUT
+from syncguard.cli.exit_codes import BAD_INPUT, INTERRUPTED
 from syncguard.model.exceptions import ScenarioError
 from syncguard.scenario import Scenario, load_scenario
 from syncguard.views import files
-from syncguard.views.dot import GraphvizNotFound, RenderError
+from syncguard.views.dot import INSTALL_HINT, GraphvizNotFound, RenderError
 from syncguard.views.files import OutputError
 
 
@@ -39,22 +52,124 @@ def load_or_exit(path: str) -> Scenario:
         raise typer.Exit(BAD_INPUT) from None
 
 
-def check_directory(path: str | Path) -> None:
-    """Exit 2 with ``PATH: directory DIR does not exist`` unless ``path``'s directory exists
-    (:func:`syncguard.views.files.check_directory`, for checks before long work)."""
+@contextlib.contextmanager
+def exit_130_on_ctrl_c(*, end_line: bool = False) -> Iterator[None]:
+    """Ctrl-C in the block: print ``interrupted`` on standard error and exit 130.
+
+    (typer itself would turn the ``KeyboardInterrupt`` into a silent exit 130.) The block must
+    write no file before its work is done, so an interrupted command leaves none; files are
+    written atomically (:func:`write_file`), so one interrupted while written is not left
+    either. ``end_line``: first end a line that a progress count left open on a terminal.
+    """
     try:
-        files.check_directory(path)
-    except OutputError as exc:
-        raise fail(str(exc)) from None
+        yield
+    except KeyboardInterrupt:
+        err = output.stderr()
+        if end_line and sys.stderr.isatty():
+            err.print("", markup=False)
+        err.print("interrupted", markup=False)
+        raise typer.Exit(INTERRUPTED) from None
+
+
+def _named(path: str | Path) -> str:
+    """``path`` as a message names it (an empty name as ``''``)."""
+    return str(path) or "''"
+
+
+def output_problem(path: str | Path, what: str | None = None) -> str | None:
+    """Why ``path`` cannot be written as a file (a message that names it), or ``None``;
+    ``what`` the file is, if known, for ``PATH: cannot write the WHAT: Is a directory``.
+
+    Checked: an empty name, a name that is a directory (``DIR/``, ``.``, an existing directory),
+    a directory that does not exist or a part of it that is a file, and a directory that
+    cannot be looked at. Whether the directory is writable is only known by writing.
+    """
+    text = str(path)
+    if not text:
+        return "'': the file name is empty"
+    target = Path(text)
+    if text.endswith(os.sep) or target.name in ("", ".", ".."):
+        return f"{text}: is a directory, not a file name"
+    directory = target.parent
+    try:
+        parent = directory.stat()
+    except ValueError as exc:  # a NUL byte (a name built from a scenario's names)
+        return f"{text!r}: not a file name: {exc}"
+    except OSError as exc:
+        if exc.errno == errno.ENOENT:
+            return f"{text}: directory {directory} does not exist"
+        if exc.errno == errno.ENOTDIR:
+            return f"{text}: {_first_file(directory)} is a file, not a directory"
+        return f"{text}: cannot use directory {directory}: {exc.strerror or exc}"
+    if not stat.S_ISDIR(parent.st_mode):
+        return f"{text}: {directory} is a file, not a directory"
+    try:
+        mode = target.stat().st_mode
+    except OSError:
+        return None  # absent (or not readable now): writing says whether it can be written
+    if not stat.S_ISDIR(mode):
+        return None
+    if what is None:
+        return f"{text}: is a directory"
+    return f"{text}: cannot write the {what}: {os.strerror(errno.EISDIR)}"
+
+
+def _first_file(directory: Path) -> Path:
+    """The first part of ``directory`` that exists and is not a directory (else itself)."""
+    for part in reversed((directory, *directory.parents)):
+        with contextlib.suppress(OSError):
+            if not part.is_dir() and part.exists():
+                return part
+    return directory
+
+
+def check_directory(path: str | Path) -> None:
+    """Exit 2 unless ``path`` can be a file to write (:func:`output_problem`: its directory
+    exists, it is not a directory), with ``PATH: directory DIR does not exist`` or the like;
+    for the checks before long work, so no run is wasted on an output that cannot be written."""
+    problem = output_problem(path)
+    if problem is not None:
+        raise fail(problem)
 
 
 def write_file(path: str | Path, data: bytes | str, *, what: str, fsync: bool = False) -> None:
-    """Write ``data`` to ``path`` with :func:`syncguard.views.files.write_atomic`; on an
-    :class:`~syncguard.views.files.OutputError` print its message and exit 2."""
+    """Write ``data`` to ``path``, or print why it cannot be and exit 2.
+
+    A regular file (or a new one) is written with :func:`syncguard.views.files.write_atomic`:
+    to a temporary file in the same directory, renamed over the target, so a failure or a
+    Ctrl-C leaves the target as it was and no temporary file behind. A target that exists and
+    is neither a regular file nor a directory (``/dev/null``, ``/dev/stdout``, a named pipe)
+    is written into, never replaced; a symbolic link is followed (the file it points to is
+    replaced, not the link). Every failure (a directory in the way, a directory that
+    is missing or a file, a read-only place, a full disk, a name too long) is the message
+    ``PATH: ...`` on standard error and exit 2.
+    """
+    problem = output_problem(path, what)
+    if problem is not None:
+        raise fail(problem)
+    payload = data.encode("utf-8") if isinstance(data, str) else data
     try:
-        files.write_atomic(path, data, what=what, fsync=fsync)
+        if _special(path):
+            with open(path, "wb") as fh:
+                fh.write(payload)
+        elif os.path.islink(path):  # replace the file it points to, not the link
+            files.write_atomic(os.path.realpath(path), payload, what=what, fsync=fsync)
+        else:
+            files.write_atomic(path, payload, what=what, fsync=fsync)
     except OutputError as exc:
         raise fail(str(exc)) from None
+    except (OSError, ValueError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+        raise fail(f"{_named(path)}: cannot write the {what}: {reason}") from None
+
+
+def _special(path: str | Path) -> bool:
+    """``path`` exists and is neither a regular file nor a directory (a device, a pipe)."""
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, ValueError):
+        return False
+    return not stat.S_ISREG(mode) and not stat.S_ISDIR(mode)
 
 
 def write_json(path: str, data: Any, *, what: str = "JSON file") -> None:
@@ -65,17 +180,51 @@ def write_json(path: str, data: Any, *, what: str = "JSON file") -> None:
 T = TypeVar("T")
 
 
-def render_or_exit(render: Callable[[T, str], list[str]], subject: T, out_path: str) -> list[str]:
+def check_graphviz(out_path: str, engine: str = "dot") -> None:
+    """Exit 2, before anything is written, when ``out_path`` is an ``.svg`` or ``.png`` and
+    graphviz's ``engine`` program is not on ``PATH``; the message says so, suggests the
+    ``.dot`` file instead and how to install graphviz. (Without it nothing would be drawn, and
+    no file the user did not name is written in its place.)"""
+    target = Path(out_path)
+    if target.suffix.lower() not in (".svg", ".png") or shutil.which(engine) is not None:
+        return
+    dot = target.with_suffix(".dot")
+    raise fail(
+        f"syncguard: {out_path}: graphviz is missing (its program {engine!r} was not found), "
+        f"so nothing was written; use -o {dot} for the graphviz source, or {INSTALL_HINT}"
+    )
+
+
+def render_or_exit(
+    render: Callable[[T, str], list[str]],
+    subject: T,
+    out_path: str,
+    *,
+    engine: str | None = None,
+) -> list[str]:
     """Run ``render(subject, out_path)`` (a renderer of :mod:`syncguard.views`): print what was
     written; on a :class:`~syncguard.views.dot.RenderError` or
     :class:`~syncguard.views.dot.GraphvizNotFound` print ``syncguard: MESSAGE``, on an
-    :class:`~syncguard.views.files.OutputError` its message, and exit 2."""
+    :class:`~syncguard.views.files.OutputError` or any other failure to write ``out_path`` its
+    message, and exit 2.
+
+    ``engine``: the graphviz program ``render`` lays an ``.svg`` or ``.png`` out with; given,
+    its absence is found before anything is written (:func:`check_graphviz`), so the renderer
+    never falls back to writing a ``.dot`` file the user did not name.
+    """
+    problem = output_problem(out_path)
+    if problem is not None:
+        raise fail(problem)
+    if engine is not None:
+        check_graphviz(out_path, engine)
     try:
         written = render(subject, out_path)
     except (GraphvizNotFound, RenderError) as exc:
         raise fail(f"syncguard: {exc}") from None
     except OutputError as exc:
         raise fail(str(exc)) from None
+    except OSError as exc:
+        raise fail(f"{out_path}: cannot write the picture: {exc.strerror or exc}") from None
     for path in written:
         output.stdout().print(f"wrote {path}", markup=False)
     return written

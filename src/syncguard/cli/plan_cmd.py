@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 
 from syncguard.cli import helptext, output
-from syncguard.cli.common import load_or_exit
+from syncguard.cli.common import exit_130_on_ctrl_c, load_or_exit
 from syncguard.cli.exit_codes import OK, UNKNOWN, VIOLATED
 from syncguard.model.constraints import PlanningProblem
 from syncguard.planner import Infeasible, Solution, solve
@@ -41,12 +41,13 @@ def plan(scenario: ScenarioArg, as_json: JsonOpt = False, timeout: TimeoutOpt = 
     explanation names the constraints in conflict.
 
     Exit status: 0 with a plan, 1 if there is none, 3 if the solver gave no answer in time, 2
-    for a bad scenario.
+    for a bad scenario, 130 when interrupted.
     """
-    mission = load_or_exit(scenario).mission
-    problem = PlanningProblem.initial(mission)
-    ms = None if timeout is None else int(timeout * 1000)
-    result = solve(problem, seed=mission.planner.seed, timeout_ms=ms)
+    with exit_130_on_ctrl_c():
+        mission = load_or_exit(scenario).mission
+        problem = PlanningProblem.initial(mission)
+        ms = None if timeout is None else int(timeout * 1000)
+        result = solve(problem, seed=mission.planner.seed, timeout_ms=ms)
     out = output.stdout()
     if as_json:
         out.print(plan_json(scenario, problem, result), markup=False)

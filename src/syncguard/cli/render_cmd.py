@@ -7,9 +7,10 @@ from typing import Annotated
 import typer
 
 from syncguard.cli import helptext
-from syncguard.cli.common import load_or_exit, render_or_exit
+from syncguard.cli.common import check_directory, fail, load_or_exit, render_or_exit
 from syncguard.cli.exit_codes import OK
-from syncguard.views.scenario_map import render_scenario
+from syncguard.views.dot import RenderError, check_target, write_graph
+from syncguard.views.scenario_map import scenario_dot
 
 EXAMPLE = """\b
 Example:
@@ -38,12 +39,25 @@ def render(
     the sync locations and the task sites. .svg and .png need graphviz's programs; .dot is
     the source for them.
 
-    Exit status: 0 when written; 2 for a bad scenario, a bad output path, or when graphviz is
-    missing (the .dot source is then written next to the requested file).
+    Exit status: 0 when written; 2 for a bad scenario, an output file that cannot be written,
+    or when graphviz is missing for .svg or .png (nothing is written then: -o FILE.dot writes
+    the source without graphviz).
     """
     sc = load_or_exit(scenario)
-    render_or_exit(render_scenario, sc.mission, out)
+    check_directory(out)
+    try:
+        check_target(out)  # the suffix, before the map is built
+    except RenderError as exc:
+        raise fail(f"syncguard: {exc}") from None
+    source, engine = scenario_dot(sc.mission)
+    render_or_exit(_write, (source, engine), out, engine=engine)
     raise typer.Exit(OK)
+
+
+def _write(graph: tuple[str, str], out: str) -> list[str]:
+    """Write the map's DOT ``source`` laid out by ``engine`` (``graph``) to ``out``."""
+    source, engine = graph
+    return write_graph(source, out, engine=engine)
 
 
 def register(app: typer.Typer) -> None:

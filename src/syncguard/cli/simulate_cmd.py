@@ -8,7 +8,13 @@ from typing import Annotated
 import typer
 
 from syncguard.cli import helptext, output
-from syncguard.cli.common import check_directory, fail, load_or_exit, write_json
+from syncguard.cli.common import (
+    check_directory,
+    exit_130_on_ctrl_c,
+    fail,
+    load_or_exit,
+    write_json,
+)
 from syncguard.cli.exit_codes import OK
 from syncguard.executor import Source, fixed, random_level, run_data, run_with
 from syncguard.model import DisturbanceError
@@ -63,13 +69,23 @@ def simulate(
     at random within its envelope. Prints the task time, the aborts, disturbances, recoveries,
     sync events and planner calls.
 
-    Exit status: 0 when the run ran (aborted or not), 2 for bad input.
+    Exit status: 0 when the run ran (aborted or not), 2 for bad input (or an output file that
+    cannot be written), 130 when interrupted (then no file is written).
     """
+    with exit_130_on_ctrl_c():
+        _simulate(scenario, random_disturbances, seed, out_file, as_json)
+    raise typer.Exit(OK)
+
+
+def _simulate(
+    scenario: str, level: float | None, seed: int, out_file: str | None, as_json: bool
+) -> None:
+    """:func:`simulate`: the run, then the run record (if asked) and the summary."""
     sc = load_or_exit(scenario)
     mission = sc.mission
     if out_file is not None:
         check_directory(out_file)  # before the run, not after it
-    source = _disturbances(sc, random_disturbances, seed)
+    source = _disturbances(sc, level, seed)
     planner = SyncPlanner(mission)
     try:
         result = run_with(mission, planner, source)
@@ -83,7 +99,6 @@ def simulate(
         out.print(json.dumps(summary, indent=1), markup=False)
     else:
         output.print_blocks(out, summary_lines(mission.name, summary))
-    raise typer.Exit(OK)
 
 
 def _disturbances(sc: Scenario, level: float | None, seed: int) -> Source:

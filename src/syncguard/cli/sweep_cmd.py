@@ -11,7 +11,13 @@ import typer
 from rich.console import Console
 
 from syncguard.cli import helptext, output
-from syncguard.cli.common import check_directory, fail, load_or_exit, write_file
+from syncguard.cli.common import (
+    check_directory,
+    exit_130_on_ctrl_c,
+    fail,
+    load_or_exit,
+    write_file,
+)
 from syncguard.cli.exit_codes import OK
 from syncguard.scenario import Scenario
 from syncguard.verifier.sweep import SweepRow, sweep
@@ -91,13 +97,29 @@ def sweep_command(
     Writes a CSV with one row per run (seed, level, task time, aborted, whether Theorem 2's
     conditions held) and, with --png, a plot. The same seeds give the same CSV.
 
-    Exit status: 0, or 2 for bad input (no envelope, a bad level, a missing output directory).
+    Exit status: 0, 2 for bad input (no envelope, a bad level, an output file that cannot be
+    written), 130 when interrupted (every worker is stopped and no file is written).
     """
+    with exit_130_on_ctrl_c(end_line=True):
+        _sweep(scenario, levels, seeds, first_seed, jobs, csv_path, png_path)
+    raise typer.Exit(OK)
+
+
+def _sweep(
+    scenario: str,
+    levels: str,
+    seeds: int,
+    first_seed: int,
+    jobs: int,
+    csv_path: str,
+    png_path: str | None,
+) -> None:
+    """:func:`sweep_command`: the runs, then the files and the summary."""
     sc = load_or_exit(scenario)
     if sc.mission.envelope is None:
         raise fail(f"{scenario}: disturbances.envelope: a sweep needs an envelope")
     grid_levels = _levels(levels)
-    written = [csv_path] + ([png_path] if png_path else [])
+    written = [csv_path] + ([png_path] if png_path is not None else [])
     for target in written:
         check_directory(target)  # before the runs, not after them
     err = output.stderr()
@@ -106,11 +128,13 @@ def sweep_command(
     rows = sweep(scenario, grid_levels, seed_range, jobs=jobs, on_row=on_row)
     if sys.stderr.isatty():
         err.print("", markup=False)
-    write_file(csv_path, sweep_csv(rows), what="CSV")
-    if png_path:
-        _write_plot(sc, rows, png_path)
+    # both drawn before either is written: a failure or a Ctrl-C while drawing writes nothing
+    table = sweep_csv(rows)
+    picture = _plot(sc, rows) if png_path is not None else None
+    write_file(csv_path, table, what="CSV")
+    if png_path is not None and picture is not None:
+        write_file(png_path, picture, what="plot")
     output.print_blocks(output.stdout(), sweep_lines(scenario, rows, grid_levels, written))
-    raise typer.Exit(OK)
 
 
 def _progress(err: Console, total: int) -> Callable[[SweepRow], None]:
@@ -127,11 +151,12 @@ def _progress(err: Console, total: int) -> Callable[[SweepRow], None]:
     return show
 
 
-def _write_plot(sc: Scenario, rows: list[SweepRow], png_path: str) -> None:
+def _plot(sc: Scenario, rows: list[SweepRow]) -> bytes:
+    """The sweep's plot as PNG bytes."""
     from syncguard.views.plots import sweep_png  # matplotlib only for a picture
 
     title = f"{sc.mission.name}: disturbance vs task time"
-    write_file(png_path, sweep_png(rows, sc.mission.horizon, title), what="plot")
+    return sweep_png(rows, sc.mission.horizon, title)
 
 
 def register(app: typer.Typer) -> None:

@@ -21,6 +21,9 @@ pseudo-Boolean terms, so every formula of the grammar has an equisatisfiable CNF
 CaDiCaL (python-sat's ``cadical195``) has no interrupt in python-sat and no seed: a time
 limit is kept by solving in conflict-budget slices and checking the clock between them
 (``unknown``, reason ``timeout``), and the seed only changes z3's cost, never an answer of 𝒪.
+A Ctrl-C (SIGINT) during a check, which python-sat takes for itself while CaDiCaL solves and
+reports as its own error, is raised as ``KeyboardInterrupt`` (z3 answers ``unknown`` instead,
+which the planner raises as one), so an interrupt is never an internal error.
 """
 
 from __future__ import annotations
@@ -40,6 +43,10 @@ SOLVER = "cadical195"
 _PAIRWISE = 6  # exactly-one over at most this many literals: pairwise clauses, else CardEnc
 _FIRST_SLICE = 2000  # conflicts of the first slice of a time-limited check
 _SLICE_SECONDS = 0.05  # aim of a later slice (sized from the conflict rate seen so far)
+
+_INTERRUPTED = "Caught keyboard interrupt"
+"""The message of the ``pysolvers.error`` python-sat raises when a SIGINT arrives while its
+CaDiCaL solves (it installs its own handler for the call, so Python never sees the signal)."""
 
 Lit = int
 """A DIMACS literal: ``v`` or ``-v``."""
@@ -447,7 +454,22 @@ class SatSession:
         return Answer("unknown", self.last_reason)
 
     def _solve(self, lits: list[Lit]) -> bool | None:
-        """CaDiCaL's answer, ``None`` when the time limit ran out first."""
+        """CaDiCaL's answer, ``None`` when the time limit ran out first.
+
+        Raises
+        ------
+        KeyboardInterrupt
+            On a Ctrl-C (SIGINT) during the call, which python-sat turns into its own error
+            (:data:`_INTERRUPTED`).
+        """
+        try:
+            return self._solve_sliced(lits)
+        except Exception as exc:
+            if _is_interrupt(exc):
+                raise KeyboardInterrupt from None
+            raise
+
+    def _solve_sliced(self, lits: list[Lit]) -> bool | None:
         solver = self._solver
         if self._timeout is None:
             return bool(solver.solve(assumptions=lits))
@@ -507,6 +529,13 @@ class SatSession:
 
 
 # -- helpers ----------------------------------------------------------------------------------
+
+
+def _is_interrupt(exc: Exception) -> bool:
+    """Whether ``exc`` is python-sat's report of a SIGINT during a solve (:data:`_INTERRUPTED`)."""
+    from pysolvers import error  # type: ignore[import-not-found]  # python-sat's C extension
+
+    return isinstance(exc, error) and str(exc) == _INTERRUPTED
 
 
 def _clause(ids: dict[str, int], tokens: list[str], true: Lit | None = None) -> list[Lit] | None:

@@ -37,6 +37,7 @@ from syncguard.planner.oracle import (
     Infeasible,
     Solution,
     Unknown,
+    raise_if_interrupted,
     solve,
     solver_backend,
 )
@@ -132,6 +133,9 @@ def optimal_plans(
     InternalError
         If a decoded plan fails the model's checks or does not have the optimal objective
         value (a bug in the encodings).
+    KeyboardInterrupt
+        On a Ctrl-C during any query (z3's "interrupted from keyboard" answer, through
+        :func:`~syncguard.planner.oracle.raise_if_interrupted`), never an :class:`Unknown`.
     """
     if limit < 1:
         raise ValueError(f"limit must be at least 1, not {limit}")
@@ -152,7 +156,7 @@ def optimal_plans(
     found: list[JointPlan] = []
     while enum.free:
         t0 = time.perf_counter()
-        answer = enum.session.check(enum.guards)
+        answer = raise_if_interrupted(enum.session.check(enum.guards))
         clock.solve += time.perf_counter() - t0
         clock.calls += 1
         if answer.status == "unknown":

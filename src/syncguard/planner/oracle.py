@@ -12,7 +12,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
-from syncguard.encodings import SatSession, Session, Unrolling, Z3Session, decode_plan
+from syncguard.encodings import (
+    Answer,
+    SatSession,
+    Session,
+    Unrolling,
+    Z3Session,
+    decode_plan,
+)
 from syncguard.model import InternalError, JointPlan, PlanError, next_nodes
 from syncguard.model.constraints import (
     PlanningProblem,
@@ -623,9 +630,23 @@ def _usable_hint(problem: PlanningProblem) -> JointPlan | None:
     return problem.hint
 
 
+INTERRUPTED_REASON = "interrupted from keyboard"
+"""The reason of z3's ``unknown`` when a Ctrl-C (SIGINT) arrived during a check: z3 takes the
+signal itself while it solves, so Python never sees it and the check just answers unknown."""
+
+
+def raise_if_interrupted(answer: Answer) -> Answer:
+    """``answer``, unless it is an ``unknown`` caused by a Ctrl-C: then raise
+    ``KeyboardInterrupt``, so an interrupt is never turned into an ``unknown`` result, an
+    abort or a plan that is "not proven optimal" (every query of 𝒪 goes through here)."""
+    if answer.status == "unknown" and answer.reason == INTERRUPTED_REASON:
+        raise KeyboardInterrupt
+    return answer
+
+
 def _check(session: Session, guards: tuple[str, ...], clock: Clock) -> str:
     t0 = time.perf_counter()
-    answer = session.check(guards)
+    answer = raise_if_interrupted(session.check(guards))
     clock.solve += time.perf_counter() - t0
     clock.calls += 1
     return answer.status
