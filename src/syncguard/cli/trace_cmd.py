@@ -9,6 +9,7 @@ through the reference executor and exits 0 only when it is confirmed.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -16,10 +17,12 @@ import typer
 from rich.console import Console
 
 from syncguard.cli import helptext, output
-from syncguard.cli.common import load_or_exit, render_or_exit, write_file
+from syncguard.cli.common import check_directory, load_or_exit, render_or_exit, write_file
 from syncguard.cli.exit_codes import BAD_INPUT, OK, VIOLATED
 from syncguard.model import ScenarioError, TraceError
-from syncguard.scenario import Scenario, load_scenario
+from syncguard.model.properties import PROPERTIES, PropertySpec
+from syncguard.scenario import Scenario
+from syncguard.scenario.loader import read_scenario_bytes, scenario_from_bytes
 from syncguard.verifier import replay
 from syncguard.verifier.trace import Trace, load_trace, load_trace_or_run
 from syncguard.views.trace_table import header_lines, trace_table, violation_place
@@ -145,8 +148,6 @@ def scenario_bases(recorded: str, trace_file: str) -> list[Path]:
     trace's directory and each of its ancestors (a checked-in trace records a path relative to
     the repository root, ``verify``'s default ``syncguard-traces/`` one relative to its parent),
     then the current directory. Empty for an absolute path."""
-    import os
-
     if Path(recorded).is_absolute():
         return []
     here = Path(os.path.abspath(trace_file)).parent
@@ -166,11 +167,13 @@ def _shown(path: Path) -> str:
 
 
 def _file_sha256(path: Path) -> str | None:
+    """The SHA-256 of a candidate scenario file, read as a scenario is (a regular file within
+    the size limit); ``None`` when it cannot be read so."""
     import hashlib
 
     try:
-        return hashlib.sha256(path.read_bytes()).hexdigest()
-    except OSError:
+        return hashlib.sha256(read_scenario_bytes(path)).hexdigest()
+    except ScenarioError:
         return None
 
 
@@ -192,11 +195,20 @@ def find_scenario(recorded: str, sha256: str | None, trace_file: str) -> str | N
 def load_named_scenario(path: str, trace_file: str, given: bool) -> Scenario:
     """Load the scenario of a trace. One the user ``given`` (``--scenario``) has its problems
     printed as usual; one the trace named is not echoed — a tampered trace may point at any
-    file, whose content must not reach the terminal — and only its being invalid is said."""
+    file, whose content must not reach the terminal — and only its being invalid is said.
+    Either is read as every scenario file is (:func:`~syncguard.scenario.loader.
+    read_scenario_bytes`): a regular file within the size limit, opened without blocking, so
+    a device, a named pipe or a huge file named by a trace is refused unread; that refusal,
+    which holds nothing of the file, is printed."""
     if given:
         return load_or_exit(path)
     try:
-        return load_scenario(path)
+        raw = read_scenario_bytes(path)
+    except ScenarioError as exc:
+        why = "; ".join(p.message for p in exc.problems)
+        raise _bad(f"{trace_file}: scenario {path} (named by the trace): {why}") from None
+    try:
+        return scenario_from_bytes(raw, path)
     except ScenarioError as exc:
         raise _bad(
             f"{trace_file}: scenario {path} (named by the trace) is not a valid scenario file "
@@ -208,6 +220,8 @@ def scenario_not_found(recorded: str, trace_file: str) -> str:
     """Why a trace's scenario was not found: what was tried, and the way out."""
     bases = scenario_bases(recorded, trace_file)
     if not bases:
+        if os.path.exists(recorded):  # found, but not a regular file: never opened
+            return f"{trace_file}: scenario {recorded}: not a regular file; give --scenario FILE"
         return f"{trace_file}: scenario {recorded}: no such file; give --scenario FILE"
     cwd = Path.cwd()
     tried = ", ".join(f"{b} (the current directory)" if b == cwd else str(b) for b in bases)
@@ -215,6 +229,20 @@ def scenario_not_found(recorded: str, trace_file: str) -> str:
         f"{trace_file}: scenario {recorded}: not found relative to the trace's directory, its "
         f"parents or the current directory (tried {tried}); give --scenario FILE"
     )
+
+
+def verify_specs(scenario: Scenario) -> list[PropertySpec]:
+    """The properties ``syncguard verify`` checks on ``scenario``: its ``check:`` entries, and
+    what ``--property NAME [--agent AGENT]`` gives (the property's defaults, as
+    ``cli/verify_cmd.py`` builds them: ``until_sync`` for ``recoverability``). The plan
+    quantifier is left as it is: ``--plans`` sets any on every one of them."""
+    specs = [entry.spec for entry in scenario.checks]
+    for name in PROPERTIES:
+        for agent in (None, *scenario.mission.agent_names):
+            spec = PropertySpec(name=name, agent=agent, until_sync=name == "recoverability")
+            if not spec.problems():
+                specs.append(spec)
+    return specs
 
 
 REPLAY_EXAMPLE = """\b
@@ -241,7 +269,9 @@ def replay_command(
     """Replay a trace through the reference executor and check it step by step.
 
     Checks every step against the executor, every recorded plan against its planning problem,
-    the scenario's SHA-256 and the claimed violation.
+    the scenario's SHA-256, every header field (the property must be one verify checks on the
+    scenario; agents, horizon, seed, planner, bound, disturbances and outcome as the executor
+    derives them) and the claimed violation, judged again on the replayed run.
 
     Exit status: 0 (and "confirmed") only if all agree; 1 otherwise, with every problem
     printed; 2 for bad input.
@@ -255,7 +285,7 @@ def replay_command(
             raise _bad(scenario_not_found(recorded, trace_file))
     sc = load_named_scenario(path, trace_file, given=scenario is not None)
     out = output.stdout()
-    result = replay(trace, sc.mission, sc.sha256)
+    result = replay(trace, sc.mission, sc.sha256, specs=verify_specs(sc))
     problems = list(result.problems)
     if result.confirmed:
         out.print(
@@ -320,8 +350,9 @@ def render_command(
     recoveries, a timeline and the violation. .svg, .png and .dot draw which plan every agent
     held at every step, with the planner's plan versions.
 
-    Exit status: 0, or 2 for bad input (an invalid trace, an unknown suffix, a missing output
-    directory).
+    Exit status: 0, or 2 for bad input (an invalid trace, an unknown suffix, an output file
+    that cannot be written, or graphviz missing for .svg or .png: nothing is written then, and
+    -o FILE.dot writes the source without graphviz).
     """
     from syncguard.views import viewer
 
@@ -331,9 +362,7 @@ def render_command(
             f"-o {out_file}: unknown output type {suffix or '(none)'!r}; use one of "
             f"{', '.join(RENDER_SUFFIXES)}"
         )
-    parent = Path(out_file).parent
-    if not parent.is_dir():
-        raise _bad(f"-o {out_file}: directory {parent} does not exist")
+    check_directory(out_file)  # before the trace is read; never an OSError (a name too long)
     try:
         source = load_trace_or_run(trace_file)
     except TraceError as exc:
@@ -341,7 +370,7 @@ def render_command(
     if suffix != ".html":
         from syncguard.views.plan_versions import render_plan_versions
 
-        render_or_exit(render_plan_versions, source, out_file)
+        render_or_exit(render_plan_versions, source, out_file, engine="dot")
         raise typer.Exit(OK)
     trace = source if isinstance(source, Trace) else None
     warnings: list[str] = []

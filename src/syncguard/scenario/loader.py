@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import os
 import re
+import stat
 
 from pydantic import ValidationError
 
@@ -146,13 +147,88 @@ def parse_scenario(text: str, filename: str = "<string>") -> Scenario:
     return _parse(text, filename, hashlib.sha256(raw).hexdigest())
 
 
+def _kind(mode: int) -> str:
+    """What a file of ``mode`` that is not a regular file is, in words."""
+    kinds = (
+        (stat.S_ISFIFO, "a named pipe"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    )
+    return next((what for test, what in kinds if test(mode)), "a special file")
+
+
+def _not_regular(filename: str, mode: int) -> ScenarioError:
+    if stat.S_ISDIR(mode):
+        return ScenarioError([Problem(filename, 0, 0, "", "is a directory, not a file")])
+    message = f"not a regular file ({_kind(mode)})"
+    return ScenarioError([Problem(filename, 0, 0, "", message)])
+
+
+def read_scenario_bytes(path: str | os.PathLike[str]) -> bytes:
+    """The bytes of a scenario file: a regular file of at most :data:`MAX_FILE_BYTES`.
+
+    The file is checked before it is opened (``stat``) and again once open (``fstat``, the
+    same file whatever was renamed in between); it is opened without blocking, so a named
+    pipe put in its place never hangs, and read no further than the limit. A device, pipe,
+    socket or directory is refused unread, so no error can show what such a file holds.
+
+    Parameters
+    ----------
+    path
+        The file to read.
+
+    Returns
+    -------
+    bytes
+        Its content, as stored (no decoding).
+
+    Raises
+    ------
+    syncguard.model.ScenarioError
+        One problem at line 0: no such file, a directory, not a regular file, larger than
+        :data:`MAX_FILE_BYTES`, or cannot be read (the system's reason).
+    """
+    filename = os.fspath(path)
+    if "\0" in filename:
+        message = "not a valid file name (it holds a NUL character)"
+        raise ScenarioError([Problem(filename, 0, 0, "", message)])
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
+    try:
+        info = os.stat(filename)
+        if not stat.S_ISREG(info.st_mode):
+            raise _not_regular(filename, info.st_mode)
+        if info.st_size > MAX_FILE_BYTES:
+            raise _too_big(filename, info.st_size)
+        fd = os.open(filename, flags)
+        with open(fd, "rb", closefd=True) as handle:
+            info = os.fstat(handle.fileno())
+            if not stat.S_ISREG(info.st_mode):  # replaced between stat and open
+                raise _not_regular(filename, info.st_mode)
+            if info.st_size > MAX_FILE_BYTES:
+                raise _too_big(filename, info.st_size)
+            raw = handle.read(MAX_FILE_BYTES + 1)  # the file may grow while read
+    except FileNotFoundError:
+        raise ScenarioError([Problem(filename, 0, 0, "", "no such file")]) from None
+    except IsADirectoryError:  # pragma: no cover - stat says so first
+        raise ScenarioError([Problem(filename, 0, 0, "", "is a directory, not a file")]) from None
+    except OSError as exc:
+        raise ScenarioError(
+            [Problem(filename, 0, 0, "", f"cannot read: {exc.strerror or exc}")]
+        ) from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise _too_big(filename, None)
+    return raw
+
+
 def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     """Read, parse and validate a scenario file.
 
     Parameters
     ----------
     path
-        The file to read (UTF-8, an optional byte-order mark is ignored).
+        The file to read (UTF-8, an optional byte-order mark is ignored): a regular file, read
+        as :func:`read_scenario_bytes` does.
 
     Returns
     -------
@@ -162,29 +238,38 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     Raises
     ------
     syncguard.model.ScenarioError
-        As :func:`parse_scenario`; a file that cannot be read, is larger than
-        :data:`MAX_FILE_BYTES` or is not UTF-8 gives one problem at line 0.
+        As :func:`parse_scenario`; a file that cannot be read, is not a regular file (a
+        directory, a device, a named pipe, a socket), is larger than :data:`MAX_FILE_BYTES` or
+        is not UTF-8 gives one problem at line 0, and nothing of its content.
     """
     filename = os.fspath(path)
-    try:
-        with open(filename, "rb") as handle:
-            try:
-                size: int | None = os.fstat(handle.fileno()).st_size
-            except OSError:  # pragma: no cover - fstat of an open file does not fail
-                size = None
-            if size is not None and size > MAX_FILE_BYTES:
-                raise _too_big(filename, size)
-            raw = handle.read(MAX_FILE_BYTES + 1)  # a pipe or device has no size to check
-        if len(raw) > MAX_FILE_BYTES:
-            raise _too_big(filename, None)
-    except FileNotFoundError:
-        raise ScenarioError([Problem(filename, 0, 0, "", "no such file")]) from None
-    except IsADirectoryError:
-        raise ScenarioError([Problem(filename, 0, 0, "", "is a directory, not a file")]) from None
-    except OSError as exc:
-        raise ScenarioError(
-            [Problem(filename, 0, 0, "", f"cannot read: {exc.strerror or exc}")]
-        ) from None
+    return scenario_from_bytes(read_scenario_bytes(filename), filename)
+
+
+def scenario_from_bytes(raw: bytes, filename: str = "<bytes>") -> Scenario:
+    """Decode, parse and validate the bytes of a scenario file (as
+    :func:`read_scenario_bytes` gives them).
+
+    Parameters
+    ----------
+    raw
+        The file's bytes: UTF-8, an optional byte-order mark is ignored.
+    filename
+        The name used in problems and stored as :attr:`Scenario.path`.
+
+    Returns
+    -------
+    Scenario
+        As :func:`parse_scenario`; :attr:`Scenario.sha256` is of ``raw``.
+
+    Raises
+    ------
+    syncguard.model.ScenarioError
+        As :func:`parse_scenario`; bytes that are more than :data:`MAX_FILE_BYTES` or not
+        UTF-8 give one problem at line 0.
+    """
+    if len(raw) > MAX_FILE_BYTES:
+        raise _too_big(filename, len(raw))
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
