@@ -202,40 +202,51 @@ def test_the_search_is_the_reference_without_walking_again(data: st.DataObject) 
 def _parts_shuffled(
     mission: Mission, spec: PropertySpec, order: list[int], caps: list[int]
 ) -> tuple[search.Found | None, search.SearchCounts]:
-    """The split search with its subtrees explored in ``order``, each with a cap at least the
-    one needed (the largest of that and the drawn one), and counted: what workers that take
-    the subtrees in any order give."""
+    """The split search with its groups of subtrees explored in ``order`` (each group's
+    subtrees in order, sharing their merged states, as a worker does), each subtree with a cap
+    at least the one needed (the largest of that and a drawn one), and counted: what workers
+    that take the groups in any order, at any time, give."""
     top = search.max_events_of(mission, spec)
     split = search.split(mission, spec, CachingPlanner(mission))
     results: dict[int, search.PartResult] = {}
-    if split.found is None and split.subtrees:
-        pending = [split.subtrees[i % len(split.subtrees)] for i in order] + list(split.subtrees)
-        for subtree, extra in zip(pending, caps + [0] * len(pending), strict=False):
-            if subtree.index in results:
+    groups = search.groups(split.subtrees)
+    extra = iter(caps + [0] * len(split.subtrees))
+    if split.found is None and groups:
+        pending = [groups[i % len(groups)] for i in order] + list(groups)
+        done: set[int] = set()
+        for group in pending:
+            key = groups.index(group)
+            if key in done:
                 continue
-            need = search.cap_of(subtree, search.first_found(results.values()), top)
-            cap = min(top, max(need, extra))
-            if cap >= len(subtree.events):
-                results[subtree.index] = search.explore_subtree(
-                    mission, spec, CachingPlanner(mission), subtree, cap=cap
-                )
+            done.add(key)
+            seen: set[object] = set()
+            for subtree in group:
+                need = search.cap_of(subtree, search.first_found(results.values()), top)
+                cap = min(top, max(need, next(extra)))
+                if need >= len(subtree.events):
+                    results[subtree.index] = search.explore_subtree(
+                        mission, spec, CachingPlanner(mission), subtree, cap=cap, seen=seen
+                    )
     return search.counted(split, results, top)
 
 
 @SETTINGS
 @given(st.data())
 def test_the_counts_do_not_depend_on_the_order_of_the_subtrees(data: st.DataObject) -> None:
-    """Subtrees explored in any order, with any cap at least the one needed, give the run and
-    every count that the search in one process gives."""
+    """Groups of subtrees explored in any order, with any cap at least the one needed, give
+    the run and every count that the search in one process gives, for any size of group."""
     drawn = draw_scenario(data, horizons=(2, 3, 4, 4, 5))
     mission = _with_events(drawn.scenario.mission, data)
-    for spec in _specs(drawn):
-        mine = search.explore(mission, spec, lambda: CachingPlanner(mission))
-        order = data.draw(st.lists(st.integers(0, 200), max_size=12), label="order")
-        caps = data.draw(st.lists(st.integers(0, 3), max_size=12), label="caps")
-        shuffled = _parts_shuffled(mission, spec, order, caps)
-        assert _summary(*shuffled) == _summary(*mine), spec
-        assert shuffled[1] == mine[1], spec
+    size = data.draw(st.sampled_from((search.GROUP_SIZE, 1, 2, 3, 7)), label="group size")
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(search, "GROUP_SIZE", size)
+        for spec in _specs(drawn):
+            mine = search.explore(mission, spec, lambda: CachingPlanner(mission))
+            order = data.draw(st.lists(st.integers(0, 200), max_size=12), label="order")
+            caps = data.draw(st.lists(st.integers(0, 3), max_size=12), label="caps")
+            shuffled = _parts_shuffled(mission, spec, order, caps)
+            assert _summary(*shuffled) == _summary(*mine), spec
+            assert shuffled[1] == mine[1], spec
 
 
 # -- by hand ---------------------------------------------------------------------------------

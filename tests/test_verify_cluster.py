@@ -119,6 +119,20 @@ def _verify(here: Path, *args: str) -> tuple[int, str, str, dict[str, bytes]]:
     return done.returncode, done.stdout, done.stderr, written
 
 
+def _run_in(here: Path, *args: str, **env: str) -> subprocess.CompletedProcess[str]:
+    """``verify ARGS`` in a new directory ``here``, with ``env`` added to the environment."""
+    here.mkdir()
+    return subprocess.run(
+        [sys.executable, "-m", "syncguard", "verify", *args],
+        cwd=here,
+        capture_output=True,
+        text=True,
+        env=dict(_env(), **env),
+        check=False,
+        timeout=300,
+    )
+
+
 def test_a_cluster_gives_the_bytes_of_local_workers(scheduler: str, tmp_path: Path) -> None:
     local = _verify(tmp_path / "local", "--jobs", "1")
     cluster = _verify(tmp_path / "cluster", "--scheduler", scheduler)
@@ -130,33 +144,18 @@ def test_a_cluster_gives_the_bytes_of_local_workers(scheduler: str, tmp_path: Pa
 
 
 def test_the_env_var_names_the_scheduler(scheduler: str, tmp_path: Path) -> None:
-    here = tmp_path / "env"
-    here.mkdir()
-    done = subprocess.run(
-        [sys.executable, "-m", "syncguard", "verify", FILES[3], "--format", "json"],
-        cwd=here,
-        capture_output=True,
-        text=True,
-        env=dict(_env(), SYNCGUARD_SCHEDULER=scheduler),
-        check=False,
-        timeout=300,
-    )
+    done = _run_in(tmp_path / "env", FILES[3], "--format", "json", SYNCGUARD_SCHEDULER=scheduler)
     assert done.returncode == 0, done.stderr
-    assert [c["status"] for c in json.loads(done.stdout)] == ["holds", "holds"] or done.stdout
+    local = _run_in(tmp_path / "local", FILES[3], "--format", "json", "--jobs", "1")
+    assert done.stdout == local.stdout and json.loads(done.stdout)
+    # and it is the variable that chose the cluster: a dead address there is refused
+    dead = _run_in(tmp_path / "dead", FILES[3], SYNCGUARD_SCHEDULER="tcp://127.0.0.1:9")
+    assert dead.returncode == 2 and "tcp://127.0.0.1:9" in dead.stderr
 
 
 def test_an_unreachable_scheduler_is_bad_input(tmp_path: Path) -> None:
     here = tmp_path / "none"
-    here.mkdir()
-    done = subprocess.run(
-        [sys.executable, "-m", "syncguard", "verify", FILES[3], "--scheduler", "tcp://127.0.0.1:9"],
-        cwd=here,
-        capture_output=True,
-        text=True,
-        env=_env(),
-        check=False,
-        timeout=300,
-    )
+    done = _run_in(here, FILES[3], "--scheduler", "tcp://127.0.0.1:9")
     assert done.returncode == 2, done.stderr
     assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in done.stderr
     assert "Traceback" not in done.stderr

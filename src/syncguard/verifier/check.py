@@ -29,6 +29,7 @@ from syncguard.verifier.search import (
     counted,
     explore_subtree,
     first_found,
+    groups,
     max_events_of,
     split,
     sum_counts,
@@ -210,10 +211,11 @@ def check_subtree(
     *,
     fold: bool = True,
     on_progress: Callable[[SearchCounts], None] | None = None,
+    seen: set[object] | None = None,
 ) -> CheckedPart | Verdict:
     """One subtree of ``job``'s search: its result, with the confirmed ``violated`` verdict
     of its first violating run if it has one; or the ``unknown`` verdict of the whole check
-    if the budget ran out.
+    if the budget ran out. ``seen``: the merged states of the earlier subtrees of its group.
 
     Raises
     ------
@@ -231,6 +233,7 @@ def check_subtree(
             cap=cap,
             deadline=job.deadline,
             on_progress=on_progress,
+            seen=seen,
         )
     except BudgetExceeded as exc:
         return _budget_verdict(job, exc)
@@ -243,6 +246,26 @@ def check_subtree(
     cov = _search_coverage(sum_counts(part.passes.values()), job.spec)
     verdict = _violated(ctx, job.scenario, mission, executor, part.found.state, violation, cov)
     return CheckedPart(part, verdict)
+
+
+def check_group(
+    job: CheckJob,
+    group: Sequence[tuple[Subtree, int]],
+    *,
+    fold: bool = True,
+    on_progress: Callable[[SearchCounts], None] | None = None,
+) -> tuple[CheckedPart, ...] | Verdict:
+    """The subtrees of one group (:func:`~syncguard.verifier.search.groups`), each with its
+    cap, in order, sharing their merged states: their results, or the ``unknown`` verdict of
+    the whole check if the budget ran out."""
+    seen: set[object] = set()
+    out: list[CheckedPart] = []
+    for subtree, cap in group:
+        checked = check_subtree(job, subtree, cap, fold=fold, on_progress=on_progress, seen=seen)
+        if isinstance(checked, Verdict):
+            return checked
+        out.append(checked)
+    return tuple(out)
 
 
 def conclude_check(job: CheckJob, begun: Begun, parts: dict[int, CheckedPart]) -> Verdict:
@@ -271,15 +294,19 @@ def _check_in_turn(
     if isinstance(begun, Verdict):
         return begun
     parts: dict[int, CheckedPart] = {}
-    for subtree in begun.split.subtrees:
-        cap = begun.cap(subtree, parts)
-        if cap is None:
-            continue
-        report = progress.part(subtree.index)
-        checked = check_subtree(job, subtree, cap, fold=begun.fold, on_progress=report)
-        if isinstance(checked, Verdict):
-            return checked  # the budget ran out
-        parts[subtree.index] = checked
+    for group in groups(begun.split.subtrees):
+        seen: set[object] = set()
+        for subtree in group:
+            cap = begun.cap(subtree, parts)
+            if cap is None:
+                continue
+            report = progress.part(subtree.index)
+            checked = check_subtree(
+                job, subtree, cap, fold=begun.fold, on_progress=report, seen=seen
+            )
+            if isinstance(checked, Verdict):
+                return checked  # the budget ran out
+            parts[subtree.index] = checked
     return conclude_check(job, begun, parts)
 
 
@@ -509,6 +536,7 @@ __all__ = [
     "CheckedPart",
     "begin_check",
     "check",
+    "check_group",
     "check_subtree",
     "conclude_check",
     "searched",

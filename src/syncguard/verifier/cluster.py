@@ -23,8 +23,17 @@ from typing import Any
 
 from syncguard.model.exceptions import SyncguardError
 from syncguard.scenario import Scenario
-from syncguard.verifier.isolate import GRACE_SECONDS, Done
-from syncguard.verifier.units import Answer, CheckFailure, Jobs, JobState, Task, Unit, run_unit
+from syncguard.verifier.isolate import GRACE_SECONDS
+from syncguard.verifier.units import (
+    Answer,
+    CheckFailure,
+    Done,
+    Jobs,
+    JobState,
+    Task,
+    Unit,
+    run_unit,
+)
 
 SCHEDULER_ENV = "SYNCGUARD_SCHEDULER"
 """Environment variable with the address of the Dask scheduler ``verify`` uses by default."""
@@ -111,7 +120,6 @@ class ClusterPool:
         is not called: a cluster's tasks report only their answer)."""
         client = self._client
         jobs = Jobs(list(work), ship_scenario=True)
-        done: list[Done | None] = [None] * len(work)
         flying: dict[Any, int] = {}  # future → unit key
 
         def settle(state: JobState | None, stop: set[int]) -> None:
@@ -120,12 +128,7 @@ class ClusterPool:
                     del flying[future]
                     jobs.forget(key)
                     future.cancel()
-            if state is None or state.outcome is None:
-                return
-            given = state.given if state.given is not None else time.monotonic()
-            done[state.index] = result = Done(state.index, state.outcome, time.monotonic() - given)
-            if on_done is not None:
-                on_done(result)
+            jobs.record(state, on_done)
 
         try:
             while not jobs.done():
@@ -155,8 +158,7 @@ class ClusterPool:
             for future in flying:
                 future.cancel()
             raise
-        assert all(d is not None for d in done)
-        return [d for d in done if d is not None]
+        return jobs.results()
 
 
 def _answer_of(future: Any) -> Answer | CheckFailure:

@@ -30,21 +30,21 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
-import threading
 import time
 import traceback
-from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection, wait
 from multiprocessing.context import SpawnContext
 from multiprocessing.process import BaseProcess
 from typing import Any, Self
 
 from syncguard.scenario import Scenario
+from syncguard.verifier.processes import sigint_ignored_by_children
 from syncguard.verifier.search import SearchCounts
 from syncguard.verifier.units import (
     TEST_SLEEP_ENV,
     CheckFailure,
+    Done,
     Jobs,
     JobState,
     Outcome,
@@ -67,26 +67,6 @@ _STOP_SECONDS = 0.5
 
 Progress = Callable[[int, int], None]
 """Called with (runs covered, states explored) while a check runs."""
-
-
-@dataclass(frozen=True)
-class Done:
-    """A finished check of :meth:`CheckPool.run_all`.
-
-    Attributes
-    ----------
-    index
-        The check's position in the work given.
-    outcome
-        Its verdict (``unknown`` if the budget ran out), or the failure of a buggy check.
-    seconds
-        Wall time from the moment the check was given a worker (including that worker's
-        start-up when one was started for it) to its outcome: the time a person waited.
-    """
-
-    index: int
-    outcome: Outcome
-    seconds: float
 
 
 def available_cpus() -> int:
@@ -122,30 +102,6 @@ def _worker(conn: Connection) -> None:  # pragma: no cover - runs in the child p
             conn.send(("answer", key, run_unit(unit, scenarios, progress)))
         except BaseException as exc:
             conn.send(("error", key, f"{type(exc).__name__}: {exc}", traceback.format_exc()))
-
-
-@contextlib.contextmanager
-def _sigint_ignored_by_children() -> Iterator[None]:
-    """Processes started in the block begin with SIGINT ignored, so a Ctrl-C sent to the
-    process group while a worker imports (before ``_worker`` ignores SIGINT itself) does not
-    make it print a traceback (an ignored disposition survives ``exec``; a blocked mask does
-    not survive the spawn). The parent's own Ctrl-C is not lost: SIGINT is blocked in this
-    thread meanwhile and raised as usual once the block ends. (Another thread that does not
-    block it, such as a progress bar's refresh thread, could take and drop one sent within the
-    few milliseconds of a start; a second Ctrl-C then works.) Only the main thread may change
-    handlers."""
-    if threading.current_thread() is not threading.main_thread() or not hasattr(
-        signal, "pthread_sigmask"
-    ):
-        yield
-        return
-    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, handler)
-        signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a pending Ctrl-C is raised here
 
 
 class _Worker:
@@ -245,7 +201,7 @@ class CheckPool:
         it could not be started."""
         parent, child = self._ctx.Pipe()
         proc = self._ctx.Process(target=_worker, args=(child,), daemon=True, name="syncguard-check")
-        with _sigint_ignored_by_children():
+        with sigint_ignored_by_children():
             try:
                 proc.start()
             except OSError as exc:
@@ -292,19 +248,13 @@ class CheckPool:
             The finished checks in the order of ``work``.
         """
         jobs = Jobs(list(work))
-        done: list[Done | None] = [None] * len(work)
 
         def settle(state: JobState | None, stop: set[int]) -> None:
             for w in list(self._workers):
                 if w.unit is not None and w.unit in stop:
                     jobs.forget(w.unit)
                     self._drop(w)
-            if state is None or state.outcome is None:
-                return
-            given = state.given if state.given is not None else time.monotonic()
-            done[state.index] = result = Done(state.index, state.outcome, time.monotonic() - given)
-            if on_done is not None:
-                on_done(result)
+            jobs.record(state, on_done)
 
         def hand_over(w: _Worker) -> None:
             job = jobs.next_job()
@@ -418,8 +368,7 @@ class CheckPool:
         except BaseException:
             self.kill()
             raise
-        assert all(d is not None for d in done)
-        return [d for d in done if d is not None]
+        return jobs.results()
 
     def _start_failed(
         self,

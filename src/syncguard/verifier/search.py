@@ -225,13 +225,16 @@ def explore_subtree(
     cap: int | None = None,
     deadline: float | None = None,
     on_progress: Callable[[SearchCounts], None] | None = None,
+    seen: set[object] | None = None,
 ) -> PartResult:
     """Every run of ``subtree`` with at most ``cap`` events (default: the envelope's
     ``max_events``), in passes of exactly ``len(subtree.events)``, …, ``cap`` events, each
-    depth first, until the first violating run. States are merged within the subtree only
-    (:func:`merge_key`), so what a subtree covers and counts does not depend on which other
-    subtrees ran before it, or where; ``planner`` must be the subtree's own (its counts are
-    the subtree's).
+    depth first, until the first violating run. ``planner`` must be the subtree's own (its
+    counts are the subtree's). States are merged (:func:`merge_key`) with those of ``seen``:
+    the keys of the earlier subtrees of its group (:func:`groups`), which it extends; the
+    group is fixed by the split, and an earlier subtree was explored at least as far as any
+    pass of this one that counts, so what the subtree covers and counts does not depend on
+    which subtrees ran where, or when.
 
     Raises
     ------
@@ -241,6 +244,8 @@ def explore_subtree(
         As the whole search would raise it.
     """
     search = _Search(Executor(mission, planner), planner, spec, deadline, on_progress)
+    if seen is not None:
+        search.seen = seen
     if subtree.folded and subtree.prefix.plan is not None:
         folded: set[object] | None = getattr(planner, "folded", None)
         if folded is not None:
@@ -266,6 +271,22 @@ def explore_subtree(
         with search.pass_of(exact):
             forest = search.extend(forest, exact, collect=exact < top)
     return PartResult(subtree.index, top, search.found, search.passes)
+
+
+GROUP_SIZE = 1
+"""How many consecutive subtrees of a split search make one unit of work, sharing their
+merged states (states are never merged across groups, so this number — not the number of
+workers — decides the counts). 1, each subtree alone, is the finest split: on the road
+mission's Theorem 2 (216 subtrees), groups of 7 merged 13 % fewer states away but took longer
+on 2 workers (242 s against 218 s), the heavy subtrees of early disturbances coming last in
+fewer, longer units (benchmarks/RESULTS.md)."""
+
+
+def groups(subtrees: Sequence[Subtree]) -> tuple[tuple[Subtree, ...], ...]:
+    """``subtrees`` cut into runs of :data:`GROUP_SIZE` consecutive ones (the last may be
+    shorter)."""
+    size = max(1, GROUP_SIZE)
+    return tuple(tuple(subtrees[i : i + size]) for i in range(0, len(subtrees), size))
 
 
 def first_found(results: Iterable[PartResult]) -> PartResult | None:
@@ -354,10 +375,10 @@ def explore(
     undisturbed run when ``spec`` assumes perfect execution) and judge each.
 
     The undisturbed pass first, then the subtrees of :func:`split` one after the other, in
-    their order, each with a planner of its own (from ``new_planner``, so its counts are its
-    own) and the cap :func:`cap_of` gives at that point, skipping those no longer needed:
-    the counts are those of :func:`counted`, the same as when the subtrees run on several
-    workers.
+    their order (those of a group sharing their merged states), each with a planner of its
+    own (from ``new_planner``, so its counts are its own) and the cap :func:`cap_of` gives at
+    that point, skipping those no longer needed: the counts are those of :func:`counted`, the
+    same as when the groups run on several workers.
 
     Returns
     -------
@@ -373,18 +394,21 @@ def explore(
     split_ = split(mission, spec, new_planner(), deadline=deadline, on_progress=on_progress)
     results: dict[int, PartResult] = {}
     if split_.found is None:
-        for subtree in split_.subtrees:
-            cap = cap_of(subtree, first_found(results.values()), top)
-            if cap >= len(subtree.events):
-                results[subtree.index] = explore_subtree(
-                    mission,
-                    spec,
-                    new_planner(),
-                    subtree,
-                    cap=cap,
-                    deadline=deadline,
-                    on_progress=on_progress,
-                )
+        for group in groups(split_.subtrees):
+            seen: set[object] = set()
+            for subtree in group:
+                cap = cap_of(subtree, first_found(results.values()), top)
+                if cap >= len(subtree.events):
+                    results[subtree.index] = explore_subtree(
+                        mission,
+                        spec,
+                        new_planner(),
+                        subtree,
+                        cap=cap,
+                        deadline=deadline,
+                        on_progress=on_progress,
+                        seen=seen,
+                    )
     return counted(split_, results, top)
 
 

@@ -21,10 +21,9 @@ import contextlib
 import multiprocessing as mp
 import pickle
 import signal
-import threading
 import time
 import weakref
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from multiprocessing.process import BaseProcess
@@ -34,6 +33,7 @@ from syncguard.model import Mission
 from syncguard.model.properties import PropertySpec
 from syncguard.planner.cache import CachingPlanner
 from syncguard.scenario import load_scenario
+from syncguard.verifier.processes import sigint_ignored_by_children
 from syncguard.verifier.properties import judge
 
 COLUMNS = ("seed", "level", "task_time", "aborted", "conditions_held", "disturbances", "recoveries")
@@ -176,27 +176,6 @@ def _portable(exc: BaseException) -> BaseException:
     return exc
 
 
-@contextlib.contextmanager
-def _sigint_ignored_by_children() -> Iterator[None]:
-    """Processes started in the block begin with SIGINT ignored, so a Ctrl-C sent to the
-    process group while a worker still imports (before :func:`_sweep_worker` ignores SIGINT
-    itself) prints no traceback. The parent's own Ctrl-C is blocked meanwhile and raised once
-    the block ends. (The same as :mod:`syncguard.verifier.isolate`'s, which this module may
-    not import: the verifier's layers.)"""
-    if threading.current_thread() is not threading.main_thread() or not hasattr(
-        signal, "pthread_sigmask"
-    ):
-        yield
-        return
-    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, handler)
-        signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a pending Ctrl-C is raised here
-
-
 class _Pool:
     """``jobs`` worker processes (spawn context) that run the grid's jobs in order, handed to
     whichever worker is free; any exception in the parent (``KeyboardInterrupt`` above all, or
@@ -220,7 +199,7 @@ class _Pool:
 
     def _start(self) -> None:
         ctx = mp.get_context("spawn")
-        with _sigint_ignored_by_children():
+        with sigint_ignored_by_children():
             for _ in range(self._jobs):
                 here, there = ctx.Pipe()
                 proc = ctx.Process(target=_sweep_worker, args=(there, self._path), daemon=True)

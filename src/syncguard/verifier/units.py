@@ -27,11 +27,11 @@ from syncguard.verifier.check import (
     CheckedPart,
     CheckJob,
     begin_check,
-    check_subtree,
+    check_group,
     conclude_check,
 )
 from syncguard.verifier.properties import planned_by
-from syncguard.verifier.search import FoldedTailRead, SearchCounts, Subtree
+from syncguard.verifier.search import FoldedTailRead, SearchCounts, Subtree, groups
 from syncguard.verifier.verdict import CheckContext, Coverage, Verdict
 
 TEST_SLEEP_ENV = "SYNCGUARD_TEST_SLEEP"
@@ -65,17 +65,37 @@ Outcome = Verdict | CheckFailure
 
 
 @dataclass(frozen=True)
+class Done:
+    """A finished check of a pool's ``run_all``.
+
+    Attributes
+    ----------
+    index
+        The check's position in the work given.
+    outcome
+        Its verdict (``unknown`` if the budget ran out), or the failure of a buggy check.
+    seconds
+        Wall time from the moment the check was given a worker (including that worker's
+        start-up when one was started for it) to its outcome: the time a person waited.
+    """
+
+    index: int
+    outcome: Outcome
+    seconds: float
+
+
+@dataclass(frozen=True)
 class Unit:
-    """One unit of work: the first of check ``job`` (``subtree`` is ``None``) or one of its
-    subtrees with its cap. ``budget_seconds`` is what is left of the check's budget when the
-    unit is handed out; ``scenario`` is the loaded scenario when the worker cannot read the
-    file (a cluster), else ``None``."""
+    """One unit of work: the first of check ``job``, or one group of its subtrees.
+    ``budget_seconds`` is what is left of the check's budget when the unit is handed out;
+    ``scenario`` is the loaded scenario when the worker cannot read the file (a cluster), else
+    ``None``."""
 
     job: int
     task: Task
     fold: bool = True
-    subtree: Subtree | None = None
-    cap: int = 0
+    subtrees: tuple[tuple[Subtree, int], ...] = ()
+    """A group's subtrees still needed, each with its cap (none: the check's first unit)."""
     budget_seconds: float | None = None
     scenario: Scenario | None = None
 
@@ -83,10 +103,10 @@ class Unit:
 Answer = (
     tuple[Literal["verdict"], Verdict]
     | tuple[Literal["begun"], Begun]
-    | tuple[Literal["part"], CheckedPart]
+    | tuple[Literal["parts"], tuple[CheckedPart, ...]]
     | tuple[Literal["refold"]]
 )
-"""What a unit gives: a verdict of the whole check, the subtrees, a subtree's result, or the
+"""What a unit gives: a verdict of the whole check, the subtrees, a group's results, or the
 news that the check must be made again without folded tails."""
 
 
@@ -99,7 +119,7 @@ def run_unit(
     unit. The budget counts from now: loading counts too."""
     received = time.monotonic()
     sleep = os.environ.get(TEST_SLEEP_ENV)
-    if sleep and unit.subtree is None:
+    if sleep and not unit.subtrees:
         time.sleep(float(sleep))
     scenario = unit.scenario or _scenario(unit.task, scenarios)
     budget = unit.budget_seconds
@@ -116,13 +136,13 @@ def run_unit(
     if budget is not None and time.monotonic() - received >= budget:
         return ("verdict", budget_verdict(scenario, unit.task, time.monotonic() - received))
     try:
-        if unit.subtree is None:
+        if not unit.subtrees:
             begun = begin_check(job, fold=unit.fold, on_progress=on_progress)
             return ("verdict", begun) if isinstance(begun, Verdict) else ("begun", begun)
-        part = check_subtree(job, unit.subtree, unit.cap, fold=unit.fold, on_progress=on_progress)
+        parts = check_group(job, unit.subtrees, fold=unit.fold, on_progress=on_progress)
     except FoldedTailRead:
         return ("refold",)
-    return ("verdict", part) if isinstance(part, Verdict) else ("part", part)
+    return ("verdict", parts) if isinstance(parts, Verdict) else ("parts", parts)
 
 
 def _scenario(task: Task, scenarios: dict[tuple[str, str], Scenario]) -> Scenario:
@@ -158,6 +178,8 @@ class JobState:
     task: Task
     fold: bool = True
     begun: Begun | None = None
+    groups: tuple[tuple[Subtree, ...], ...] = ()
+    """The groups of the begun search's subtrees: the units after the first."""
     parts: dict[int, CheckedPart] = field(default_factory=dict)
     given: float | None = None
     """When the check was first given a worker (``time.monotonic()``)."""
@@ -198,6 +220,7 @@ class Jobs:
         self.ship_scenario = ship_scenario
         self._queue: list[tuple[int, int, int]] = [(i, -1, 0) for i in range(len(work))]
         self._generation = [0] * len(work)  # a restarted check's old units are stale
+        self._done: list[Done | None] = [None] * len(work)
         self.units: dict[int, tuple[Unit, int]] = {}
         """Units being run, by key: the unit and the generation of its check."""
         self._next_key = 0
@@ -218,14 +241,20 @@ class Jobs:
             if state.outcome is not None or generation != self._generation[job]:
                 heapq.heappop(self._queue)
                 continue
-            if index >= 0 and self._cap(state, index) is None:
+            if index >= 0 and not self._needed(state, index):
                 heapq.heappop(self._queue)
                 continue
             return
 
-    def _cap(self, state: JobState, index: int) -> int | None:
+    def _needed(self, state: JobState, group: int) -> tuple[tuple[Subtree, int], ...]:
+        """The subtrees of group ``group`` still needed, with their caps now."""
         assert state.begun is not None
-        return state.begun.cap(state.begun.split.subtrees[index], state.parts)
+        out = []
+        for subtree in state.groups[group]:
+            cap = state.begun.cap(subtree, state.parts)
+            if cap is not None:
+                out.append((subtree, cap))
+        return tuple(out)
 
     def waiting(self) -> int:
         """How many units wait to be handed out (at most: some may turn out not needed)."""
@@ -252,19 +281,12 @@ class Jobs:
             state.given = now
         if state.handed is None:
             state.handed = now
-        subtree, cap = None, 0
-        if index >= 0:
-            assert state.begun is not None
-            subtree = state.begun.split.subtrees[index]
-            found = self._cap(state, index)
-            assert found is not None
-            cap = found
+        subtrees = self._needed(state, index) if index >= 0 else ()
         unit = Unit(
             job,
             state.task,
             fold=state.fold,
-            subtree=subtree,
-            cap=cap,
+            subtrees=subtrees,
             budget_seconds=state.left(now),
             scenario=state.scenario if self.ship_scenario else None,
         )
@@ -310,17 +332,19 @@ class Jobs:
             stop = set(state.running)
             self._generation[unit.job] += 1
             state.fold, state.begun, state.parts, state.progress = False, None, {}, {}
+            state.groups = ()
             heapq.heappush(self._queue, (unit.job, -1, self._generation[unit.job]))
             return None, stop
         if answer[0] == "begun":
             begun = answer[1]
             state.begun = begun
-            for subtree in begun.split.subtrees:
-                heapq.heappush(self._queue, (unit.job, subtree.index, generation))
+            state.groups = groups(begun.split.subtrees)
+            for g in range(len(state.groups)):
+                heapq.heappush(self._queue, (unit.job, g, generation))
             return None, set()
-        part = answer[1]
         assert state.begun is not None
-        state.parts[part.part.index] = part
+        for part in answer[1]:
+            state.parts[part.part.index] = part
         if not state.begun.complete(state.parts):
             return None, set()
         verdict = conclude_check(self._job_of(state), state.begun, state.parts)
@@ -351,6 +375,21 @@ class Jobs:
         seconds = now - (state.handed if state.handed is not None else now)
         return self._finish(state, budget_verdict(state.scenario, state.task, seconds))
 
+    def record(self, state: JobState | None, on_done: Callable[[Done], None] | None) -> None:
+        """Keep the :class:`Done` of ``state`` if it has its outcome (and tell ``on_done``)."""
+        if state is None or state.outcome is None:
+            return
+        given = state.given if state.given is not None else time.monotonic()
+        result = Done(state.index, state.outcome, time.monotonic() - given)
+        self._done[state.index] = result
+        if on_done is not None:
+            on_done(result)
+
+    def results(self) -> list[Done]:
+        """Every check's :class:`Done`, in the order of the work (all must be done)."""
+        assert all(d is not None for d in self._done)
+        return [d for d in self._done if d is not None]
+
     def forget(self, key: int) -> None:
         """A unit stopped without an answer (its worker was killed)."""
         entry = self.units.pop(key, None)
@@ -362,6 +401,7 @@ __all__ = [
     "TEST_SLEEP_ENV",
     "Answer",
     "CheckFailure",
+    "Done",
     "JobState",
     "Jobs",
     "Outcome",
