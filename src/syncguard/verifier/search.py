@@ -315,15 +315,11 @@ def cap_of(subtree: Subtree, best: PartResult | None, max_events: int) -> int:
     return n if subtree.index < best.index else n - 1
 
 
-def needed(subtree: Subtree, best: PartResult | None, max_events: int) -> bool:
-    """Whether ``subtree`` may still hold runs that count (:func:`cap_of`)."""
-    return cap_of(subtree, best, max_events) >= len(subtree.events)
-
-
 def complete(subtrees: Sequence[Subtree], results: dict[int, PartResult], max_events: int) -> bool:
-    """Whether ``results`` decide the search: every subtree still :func:`needed` has a
-    result made with a cap at least :func:`cap_of` (or that stopped at a violating run, which
-    has at least as many events as the first one)."""
+    """Whether ``results`` decide the search: every subtree still needed (its cap of
+    :func:`cap_of` at least its first events) has a result made with at least that cap (or
+    one that stopped at a violating run, which has at least as many events as the first
+    one)."""
     best = first_found(results.values())
     for t in subtrees:
         cap = cap_of(t, best, max_events)
