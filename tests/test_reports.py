@@ -272,6 +272,26 @@ def test_junit_validates_and_counts() -> None:
     assert doc.get("tests") == "6" and doc.get("failures") == "2" and doc.get("errors") == "2"
 
 
+def test_junit_with_characters_xml_cannot_hold_still_parses() -> None:
+    """A control character in a file path or a message, or a lone surrogate, is written as a
+    visible escape: the report parses and says what was there."""
+    path = "cases/a\x01\x1b[31m.yaml"
+    files = [
+        FileResult(path, problems=(Problem(path, 3, 1, "name", "bad \x0b value \ud800"),)),
+    ]
+    xml = junit_report(files)
+    doc = etree.fromstring(xml.encode("utf-8"))
+    assert junit_schema().validate(doc)
+    suite = doc.find("testsuite")
+    assert suite.get("name") == "cases/a\\x01\\x1b[31m.yaml"
+    assert "bad \\x0b value \\ud800" in suite.find("testcase/error").text
+    # tab, newline and ordinary non-ASCII text are kept as they are
+    files = [FileResult("t\u00e9st.yaml", problems=(Problem("t.yaml", 1, 1, "x", "a\tb\nc"),))]
+    doc = etree.fromstring(junit_report(files).encode("utf-8"))
+    assert doc.find("testsuite").get("name") == "t\u00e9st.yaml"
+    assert "a\tb\nc" in doc.find("testsuite/testcase/error").text
+
+
 def test_the_junit_schema_rejects_what_ci_would_not_read() -> None:
     schema = junit_schema()
     no_name = etree.fromstring(

@@ -247,3 +247,32 @@ def test_write_is_atomic(
     assert code == 2 and "cannot write" in err and "No space left" in err
     assert out.read_text("utf-8") == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["v.html"]
+
+
+@pytest.mark.parametrize(
+    "name", ["__DATA__", "/*__JS__*/", "__TITLE__ /*__CSS__*/", "__DATA__ /*__JS__*/"]
+)
+def test_a_mission_named_like_a_placeholder_keeps_the_page_whole(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, name: str
+) -> None:
+    """The template is filled in one pass: a name holding a placeholder's text is data."""
+    trace = FIG2_TRACES[0]
+    text = scenario_of(trace).read_text("utf-8")
+    scenario = tmp_path / "scenario.yaml"
+    scenario.write_text(
+        re.sub(r"(?m)^name: .*$", f"name: {json.dumps(name)}", text, count=1), "utf-8"
+    )
+    code, _, err = cli(capsys, "verify", str(scenario), "--out-dir", str(tmp_path / "t"))
+    assert code in (0, 1), err
+    produced = sorted((tmp_path / "t").glob("*.trace.json"))
+    assert produced
+    out = tmp_path / "view.html"
+    code, _, err = cli(capsys, "trace", "render", str(produced[0]), "-o", str(out))
+    assert code == 0, err
+    html = out.read_text("utf-8")
+    assert_self_contained(html)
+    assert embedded(html)["scenario"]["name"] == name
+    # the viewer's code and style are in the page, not the placeholders
+    assert "/*__JS__*/" not in html.split("<script>", 1)[1]
+    assert "<style>\n/*__CSS__*/" not in html
+    assert "function" in html.split("<script>", 1)[1]

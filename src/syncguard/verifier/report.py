@@ -14,6 +14,7 @@ an error, never a verdict. The reports only read these results:
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import PurePath
@@ -181,9 +182,31 @@ def junit_report(files: list[FileResult]) -> str:
     for key, value in totals.items():
         root.set(key, str(value))
     root.set("time", _seconds(total_time))
+    _xml_safe(root)
     ET.indent(root)
     body = ET.tostring(root, encoding="unicode")
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + body + "\n"
+
+
+_NOT_XML = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+"""Characters XML 1.0 cannot hold at all, not even as character references."""
+
+
+def _xml_char(match: re.Match[str]) -> str:
+    code = ord(match.group())
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
+
+
+def _xml_safe(root: ET.Element) -> None:
+    """Write each character XML cannot hold (a control character in a file path or a message,
+    a lone surrogate) as a visible escape such as ``\\x1b``, so the report always parses."""
+    for element in root.iter():
+        if element.text:
+            element.text = _NOT_XML.sub(_xml_char, element.text)
+        if element.tail:
+            element.tail = _NOT_XML.sub(_xml_char, element.tail)
+        for key, value in element.attrib.items():
+            element.set(key, _NOT_XML.sub(_xml_char, value))
 
 
 def _junit_suite(root: ET.Element, f: FileResult) -> tuple[dict[str, int], float]:

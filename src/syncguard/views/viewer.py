@@ -221,9 +221,10 @@ def render_html(view: dict[str, Any]) -> str:
         "/*__JS__*/": _asset("viewer.js").replace("</", "<\\/"),
         "__DATA__": script_json(view),
     }
-    for key, value in parts.items():
-        page = page.replace(key, value, 1)
-    return page
+    # one pass over the template only: a value that holds a placeholder's text (a mission
+    # named "__DATA__") is never filled in again
+    pattern = re.compile("|".join(re.escape(key) for key in parts))
+    return pattern.sub(lambda match: parts[match.group()], page)
 
 
 __all__ = [
