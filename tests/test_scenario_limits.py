@@ -359,3 +359,39 @@ def test_a_horizon_beyond_the_limit_is_refused_at_once(
     code, _, err = validate(capsys, path)
     assert code == 2
     assert err.strip() == f"{path}:3:10: horizon: must be <= 10000, not 1000000000000"
+
+
+def test_repeated_problems_are_collapsed_so_the_cause_shows(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """Thousands of nodes without coordinates are one mistake: five are listed, then one line
+    for the rest, and a different problem after them (here a duplicate key) is still shown."""
+    nodes = "".join(f"    n{i}:\n" for i in range(3000))
+    text = (
+        "format: syncguard/1\nname: big\nhorizon: 4\ngraph:\n  nodes:\n"
+        + nodes
+        + "  edges: [[n0, n1]]\nagents: {A: {kind: uav, start: n0}}\nhorizon: 5\n"
+    )
+    path = tmp_path / "big.yaml"
+    path.write_text(text, encoding="utf-8")
+    code, out, err = validate(capsys, path)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert lines[:5] == [
+        f"{path}:{6 + i}:8: graph.nodes.n{i}: must be a list, not null" for i in range(5)
+    ]
+    assert (
+        lines[5]
+        == f"{path}:11:8: graph.nodes: 2995 more with the same problem: must be a list, not null"
+    )
+    assert any("duplicate key 'horizon'" in line for line in lines[6:])
+    assert len(lines) < 12
+
+
+def test_problems_with_different_messages_are_not_collapsed() -> None:
+    text = (
+        GRID + "agents:\n" + "".join(f"  A{i}: {{kind: uav, start: '9,{i}'}}\n" for i in range(8))
+    )
+    found = problems(text)
+    starts = [p for p in found if ".start" in p]
+    assert len(starts) == 8, found  # each names its own node

@@ -60,14 +60,51 @@ def _check_format(doc: LocatedDocument, filename: str) -> tuple[list[Problem], b
 
 
 def _sorted(problems: list[Problem]) -> list[Problem]:
-    """Unique problems by position; past :data:`MAX_PROBLEMS`, a count of the rest."""
-    unique = sorted(dict.fromkeys(problems), key=lambda p: (p.line, p.column))
+    """Unique problems by position, repeats collapsed (:func:`_collapsed`); past
+    :data:`MAX_PROBLEMS`, a count of the rest."""
+    unique = _collapsed(sorted(dict.fromkeys(problems), key=lambda p: (p.line, p.column)))
     if len(unique) <= MAX_PROBLEMS:
         return unique
     rest = len(unique) - MAX_PROBLEMS
     first = unique[0].file
     note = f"{rest} more problem(s) not shown (only the first {MAX_PROBLEMS} are reported)"
     return [*unique[:MAX_PROBLEMS], Problem(first, 0, 0, "", note)]
+
+
+REPEATS_SHOWN = 5
+"""How many problems with the same message under the same parent field are listed."""
+
+_LAST_STEP = re.compile(r"(?:\[\d+\]|\.[^.\[]*)$")
+
+
+def _collapsed(problems: list[Problem]) -> list[Problem]:
+    """The first :data:`REPEATS_SHOWN` problems of each (parent field, message) group, then
+    one line for the rest of the group, where its first hidden member was.
+
+    Ten thousand nodes written ``n1:`` without coordinates are one mistake, not ten thousand:
+    collapsing them keeps a different problem (the cause, often) in sight, not after them.
+    """
+    groups: dict[tuple[str, str], list[Problem]] = {}
+    kept: list[Problem | tuple[str, str]] = []
+    for problem in problems:
+        key = (_LAST_STEP.sub("", problem.field), problem.message)
+        members = groups.setdefault(key, [])
+        members.append(problem)
+        if len(members) <= REPEATS_SHOWN:
+            kept.append(problem)
+        elif len(members) == REPEATS_SHOWN + 1:
+            kept.append(key)  # the summary line goes here
+    result: list[Problem] = []
+    for item in kept:
+        if isinstance(item, Problem):
+            result.append(item)
+            continue
+        parent, message = item
+        hidden = groups[item][REPEATS_SHOWN:]
+        where = hidden[0]
+        note = f"{len(hidden)} more with the same problem: {message}"
+        result.append(Problem(where.file, where.line, where.column, parent, note))
+    return result
 
 
 def _parse(text: str, filename: str, sha256: str) -> Scenario:
