@@ -374,7 +374,7 @@ def test_repeated_problems_are_collapsed_so_the_cause_shows(
     )
     path = tmp_path / "big.yaml"
     path.write_text(text, encoding="utf-8")
-    code, out, err = validate(capsys, path)
+    code, _, err = validate(capsys, path)
     assert code == 2
     lines = err.strip().splitlines()
     assert lines[:5] == [

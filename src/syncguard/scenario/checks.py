@@ -18,14 +18,14 @@ from syncguard.model.properties import (
     TAKES_NO_AGENT,
     UNIMPLEMENTED_QUANTIFIER,
 )
+from syncguard.scenario.schema import MAX_ENERGY_STEPS, MAX_GRID_NODES
 from syncguard.scenario.suggest import Budget, Suggester
 from syncguard.scenario.yaml_nodes import LocatedDocument, Path, format_path
 
+__all__ = ["GRID_NAME", "MAX_ENERGY_STEPS", "MAX_GRID_NODES", "SemanticChecker", "is_int"]
+
 GRID_NAME = re.compile(r"(-?\d+),(-?\d+)")
 """A node name of the grid shorthand's form, ``"x,y"``."""
-
-MAX_GRID_NODES = 250_000
-"""Largest grid accepted (width × height); bigger ones are almost surely typos."""
 
 _MISSING = object()
 
@@ -306,10 +306,43 @@ class SemanticChecker:
             self.agent_energy[name] = isinstance(energy, dict)
             if isinstance(energy, dict):
                 self.check_energy((*path, "energy"), name, energy)
+        self._check_energy_steps(agents)
+
+    def _check_energy_steps(self, agents: dict[Any, Any]) -> None:
+        """The energy levels the planner unrolls, ``capacity × (horizon + 1)`` summed over the
+        agents, are at most :data:`MAX_ENERGY_STEPS`; reported once, at the capacity that
+        passes the limit (an agent whose capacity is broken, and so reported, counts 0)."""
+        if self.horizon is None:
+            return
+        steps = self.horizon + 1
+        total = 0
+        for name, spec in agents.items():
+            energy = spec.get("energy") if isinstance(spec, dict) else None
+            path: Path = ("agents", name, "energy", "capacity")
+            capacity = energy.get("capacity") if isinstance(energy, dict) else None
+            if not (is_int(capacity) and self.ok(path)):
+                continue
+            total += capacity * steps
+            if total > MAX_ENERGY_STEPS:
+                own = capacity * steps
+                others = f", {total} with the agents before it" if total > own else ""
+                self.error(
+                    path,
+                    f"capacity {capacity} × (horizon {self.horizon} + 1) = {own} energy levels "
+                    f"to plan over{others}, more than the limit of {MAX_ENERGY_STEPS} "
+                    "(lower the capacity or the horizon)",
+                )
+                return
 
     def check_energy(self, path: Path, agent: str, energy: dict[Any, Any]) -> None:
         capacity, initial = energy.get("capacity"), energy.get("initial")
-        if is_int(capacity) and is_int(initial) and initial > capacity:
+        if (
+            is_int(capacity)
+            and is_int(initial)
+            and initial > capacity
+            and self.ok((*path, "capacity"))
+            and self.ok((*path, "initial"))
+        ):
             self.error((*path, "initial"), f"initial {initial} is above the capacity {capacity}")
         recharge = energy.get("recharge")
         if not isinstance(recharge, dict):
@@ -521,7 +554,7 @@ class SemanticChecker:
             allowed = self.agent_nodes.get(agent) if isinstance(agent, str) else None
             if allowed is not None and to not in allowed:
                 self.error((*path, "to"), f"node {to!r} is not among {agent}'s nodes")
-        if is_int(loss):
+        if is_int(loss) and self.ok((*path, "energy_loss")):
             self._check_event_loss(path, agent, to, loss, envelope.energy_loss)
         if isinstance(agent, str) and is_int(step):
             if (agent, step) in seen:

@@ -8,9 +8,11 @@ messages. The JSON Schema shipped with the package is generated from these model
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
+from pydantic_core import PydanticCustomError, PydanticKnownError
 
 from syncguard.model.properties import PropertyName, Quantifier, Status
 
@@ -29,6 +31,87 @@ MAX_HORIZON = 10_000
 unrolls all of them, so a larger H is a mistake rather than a mission (and would keep every
 command busy for hours before it could say so)."""
 
+# -- bounds on the other numbers (docs/scenario-format.md, "Limits") ----------------------------
+# Every number of the format is bounded, at validate time, so that no valid scenario can make a
+# command loop or allocate without end. Each bound is far above any mission the planner can
+# solve; most lose nothing at all (every larger value would mean the same as the bound).
+
+MAX_GRID_NODES = 250_000
+"""Largest grid accepted (width × height); bigger ones are almost surely typos. Each of width
+and height is at most this too (the other is at least 1)."""
+
+MAX_COORDINATE = 1_000_000_000
+"""Largest magnitude of a node coordinate. Coordinates only place nodes on the map (SVG, PNG,
+the HTML viewer): they must be finite (NaN and infinities break the drawing, and are not
+JSON), and beyond 10^9 they are a mistake."""
+
+MAX_ENERGY = 10_000
+"""Largest energy amount in quanta: capacity, initial level, move and wait costs, recharge rate,
+energy losses of disturbances. The verifier tries every loss from 0 to the envelope's
+``energy_loss`` for each agent, step and node within the radius (each a run to explore), so
+the loss bounds that work; capacities are bounded further by :data:`MAX_ENERGY_STEPS`."""
+
+MAX_ENERGY_STEPS = 200_000
+"""Largest number of energy levels the planner unrolls: over the agents with energy, the sum of
+``capacity × (horizon + 1)``. The order encoding declares one Boolean per level and step (with
+about four clauses each) at every planning call, built before the solver's time limit applies,
+at about 6 KB each: at the limit, ten times the levels of the paper's road mission
+(case_studies/uav_ugv_road: 18 860), one planning call takes about 1.3 GB. Checked with its
+context (the horizon and every agent) in :mod:`syncguard.scenario.checks`."""
+
+MAX_RADIUS = MAX_GRID_NODES
+"""Largest disturbance radius (graph hops). No shortest path of an accepted graph is this long,
+so a larger radius would mean the same."""
+
+MAX_EVENTS = MAX_HORIZON
+"""Largest ``max_events`` of the envelope. A run has at most one event per agent and step; the
+verifier makes one search pass per event count up to ``max_events``, each pass costing time
+and memory even when no run has that many events left."""
+
+MAX_SEED = 2**32 - 1
+"""Largest planner seed: the solver's random seed is a 32-bit unsigned integer, and a larger one
+would silently wrap around (2^32 would run as seed 0)."""
+
+MAX_REPLAN_EVERY = MAX_HORIZON + 1
+"""Largest ``replan_every``: with steps 0..horizon, every value above the horizon means the same
+(plan at step 0, then only when the executor must)."""
+
+MAX_RECOVERY_STEPS = MAX_HORIZON
+"""Largest recoverability bound ``max_steps``: a recovery takes fewer steps than the horizon, so
+a larger bound would mean the same."""
+
+EnergyAmount = Annotated[int, Field(ge=0, le=MAX_ENERGY)]
+
+
+def _yaml_float(value: float) -> str:
+    """A non-finite float as YAML writes it."""
+    if math.isnan(value):
+        return ".nan"
+    return ".inf" if value > 0 else "-.inf"
+
+
+def _check_coordinate(value: Any) -> Any:
+    """Refuse a non-finite or out-of-range coordinate (before pydantic turns an integer too big
+    for a float into a type error); anything that is not a number is left to pydantic."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return value
+    if isinstance(value, float) and not math.isfinite(value):
+        raise PydanticCustomError(
+            "finite_number", "must be a finite number, not {shown}", {"shown": _yaml_float(value)}
+        )
+    if value > MAX_COORDINATE:
+        raise PydanticKnownError("less_than_equal", {"le": MAX_COORDINATE})
+    if value < -MAX_COORDINATE:
+        raise PydanticKnownError("greater_than_equal", {"ge": -MAX_COORDINATE})
+    return value
+
+
+Coordinate = Annotated[
+    float,
+    Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE),  # for the JSON Schema: the check comes first
+    BeforeValidator(_check_coordinate),
+]
+
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
@@ -37,8 +120,16 @@ class _Strict(BaseModel):
 class GridSpec(_Strict):
     """A ``width × height`` grid; nodes are named ``"x,y"`` with 4-neighbour edges."""
 
-    width: PosInt = Field(description="Number of columns (x = 0 .. width-1), at least 1.")
-    height: PosInt = Field(description="Number of rows (y = 0 .. height-1), at least 1.")
+    width: PosInt = Field(
+        le=MAX_GRID_NODES,
+        description="Number of columns (x = 0 .. width-1), at least 1; "
+        f"width × height <= {MAX_GRID_NODES}.",
+    )
+    height: PosInt = Field(
+        le=MAX_GRID_NODES,
+        description="Number of rows (y = 0 .. height-1), at least 1; "
+        f"width × height <= {MAX_GRID_NODES}.",
+    )
 
 
 class GraphSpec(_Strict):
@@ -49,8 +140,12 @@ class GraphSpec(_Strict):
     )
 
     grid: GridSpec | None = Field(None, description="Grid shorthand; excludes nodes and edges.")
-    nodes: dict[Name, Annotated[list[float], Field(min_length=2, max_length=2)]] | None = Field(
-        None, description="Node name -> [x, y] coordinates (numbers, used for drawing)."
+    nodes: dict[Name, Annotated[list[Coordinate], Field(min_length=2, max_length=2)]] | None = (
+        Field(
+            None,
+            description="Node name -> [x, y] coordinates (finite numbers, used for drawing), "
+            f"each in -{MAX_COORDINATE}..{MAX_COORDINATE}.",
+        )
     )
     edges: list[Annotated[list[Name], Field(min_length=2, max_length=2)]] | None = Field(
         None, description="Undirected edges [A, B] between named nodes (only with nodes)."
@@ -63,7 +158,9 @@ class GraphSpec(_Strict):
 class RechargeSpec(_Strict):
     """How the agent recharges: ``rate`` quanta per wait step at a region and/or with agents."""
 
-    rate: NonNegInt = Field(description="Energy regained per wait step at a recharge location.")
+    rate: EnergyAmount = Field(
+        description=f"Energy regained per wait step at a recharge location, 0..{MAX_ENERGY}."
+    )
     at: Name | None = Field(None, description="Region where waiting recharges (static).")
     with_: list[Name] | None = Field(
         None,
@@ -75,12 +172,19 @@ class RechargeSpec(_Strict):
 class EnergySpec(_Strict):
     """Integer battery. Absent: the agent has no energy dimension."""
 
-    capacity: NonNegInt = Field(description="Capacity C (quanta), >= 0.")
-    initial: NonNegInt | None = Field(
+    capacity: EnergyAmount = Field(
+        description=f"Capacity C (quanta), 0 <= C <= {MAX_ENERGY}; over the agents with energy, "
+        f"the sum of C × (horizon + 1) is at most {MAX_ENERGY_STEPS}."
+    )
+    initial: EnergyAmount | None = Field(
         None, description="Start level, 0 <= initial <= capacity; default: capacity."
     )
-    move_cost: NonNegInt = Field(1, description="Energy spent by a move step; default 1.")
-    wait_cost: NonNegInt = Field(0, description="Energy spent by a wait step; default 0.")
+    move_cost: EnergyAmount = Field(
+        1, description=f"Energy spent by a move step, 0..{MAX_ENERGY}; default 1."
+    )
+    wait_cost: EnergyAmount = Field(
+        0, description=f"Energy spent by a wait step, 0..{MAX_ENERGY}; default 0."
+    )
     recharge: RechargeSpec | None = Field(None, description="Recharge rule; default: none.")
 
 
@@ -137,8 +241,14 @@ class PlannerSpec(_Strict):
     objective: Literal["makespan", "energy"] = Field(
         "makespan", description="What the planner minimizes; default makespan."
     )
-    replan_every: PosInt = Field(1, description="Replan every this many steps; default 1.")
-    seed: NonNegInt = Field(0, description="Solver random seed; default 0.")
+    replan_every: PosInt = Field(
+        1,
+        le=MAX_REPLAN_EVERY,
+        description=f"Replan every this many steps, 1..{MAX_REPLAN_EVERY}; default 1.",
+    )
+    seed: NonNegInt = Field(
+        0, le=MAX_SEED, description=f"Solver random seed, 0..{MAX_SEED}; default 0."
+    )
 
 
 class EnvelopeSpec(_Strict):
@@ -148,9 +258,17 @@ class EnvelopeSpec(_Strict):
     steps: Annotated[list[int], Field(min_length=2, max_length=2)] = Field(
         description="[first, last]: the step window, 1 <= first <= last <= horizon."
     )
-    radius: NonNegInt = Field(1, description="Graph hops from the intended node; default 1.")
-    energy_loss: NonNegInt = Field(0, description="Energy lost at most per event; default 0.")
-    max_events: NonNegInt = Field(1, description="Events per run at most; default 1.")
+    radius: NonNegInt = Field(
+        1,
+        le=MAX_RADIUS,
+        description=f"Graph hops from the intended node, 0..{MAX_RADIUS}; default 1.",
+    )
+    energy_loss: EnergyAmount = Field(
+        0, description=f"Energy lost at most per event, 0..{MAX_ENERGY}; default 0."
+    )
+    max_events: NonNegInt = Field(
+        1, le=MAX_EVENTS, description=f"Events per run at most, 0..{MAX_EVENTS}; default 1."
+    )
 
 
 class EventSpec(_Strict):
@@ -159,7 +277,11 @@ class EventSpec(_Strict):
     step: int = Field(description="Step at which the event replaces the agent's next state.")
     agent: Name = Field(description="The disturbed agent.")
     to: Name | None = Field(None, description="Node the agent ends at; default: intended node.")
-    energy_loss: NonNegInt = Field(0, description="Energy lost; default 0.")
+    energy_loss: EnergyAmount = Field(
+        0,
+        description=f"Energy lost, 0..{MAX_ENERGY} and at most the envelope's energy_loss; "
+        "default 0.",
+    )
 
 
 class DisturbancesSpec(_Strict):
@@ -186,8 +308,10 @@ class CheckEntrySpec(_Strict):
     assume: Literal["none"] | None = Field(
         None, description="'none' drops the property's hypothesis."
     )
-    max_steps: PosInt | None = Field(
-        None, description="recoverability: bound n >= 1 (exclusive with until_sync)."
+    max_steps: Annotated[int, Field(ge=1, le=MAX_RECOVERY_STEPS)] | None = Field(
+        None,
+        description=f"recoverability: bound 1 <= n <= {MAX_RECOVERY_STEPS} "
+        "(exclusive with until_sync).",
     )
     until_sync: bool = Field(
         False, description="recoverability: bound n by the steps to the agent's next sync."
