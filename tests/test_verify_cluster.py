@@ -162,6 +162,16 @@ def test_an_unreachable_scheduler_is_bad_input(tmp_path: Path) -> None:
     assert not (here / "syncguard-traces").exists()
 
 
+@pytest.mark.parametrize("address", ["x", "tcp://", "tcp://host:port", "::1"])
+def test_a_malformed_address_is_refused_at_once(tmp_path: Path, address: str) -> None:
+    start = time.monotonic()
+    done = _run_in(tmp_path / "bad", FILES[3], "--scheduler", address)
+    assert done.returncode == 2, done.stderr
+    assert f"not a scheduler address: {address!r}" in done.stderr
+    assert "Traceback" not in done.stderr and "Exception ignored" not in done.stderr
+    assert time.monotonic() - start < 30  # a half-built client used to wait 60 s to close
+
+
 def test_many_subtrees_give_the_same_bytes_with_1_2_and_4_workers(tmp_path: Path) -> None:
     outputs = [_verify(tmp_path / jobs, "--jobs", jobs) for jobs in ("1", "2", "4")]
     assert outputs[0][0] == 1, outputs[0][2]

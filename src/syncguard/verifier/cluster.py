@@ -85,6 +85,16 @@ class ClusterPool:
                 "--scheduler needs the 'distributed' package: pip install 'syncguard[cluster]'"
             ) from exc
         try:
+            # a malformed address is refused before a Client exists: a half-built one waits
+            # 60 s to close when it is collected, and prints a traceback then
+            from distributed.comm.addressing import get_address_host_port
+
+            get_address_host_port(self.address)
+        except ValueError as exc:
+            raise ClusterError(
+                f"--scheduler: not a scheduler address: {self.address!r} ({exc})"
+            ) from exc
+        try:
             self._client = Client(  # type: ignore[no-untyped-call]
                 self.address, timeout=CONNECT_SECONDS, set_as_default=False
             )
