@@ -13,7 +13,7 @@ import pytest
 
 from syncguard.cli.main import run
 from syncguard.scenario import load_scenario
-from syncguard.views.dot import Html, attr_list
+from syncguard.views.dot import Html, attr_list, html_text
 from syncguard.views.scenario_map import scenario_dot
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -71,3 +71,28 @@ def test_the_plan_versions_svg_has_no_injected_markup(
     svg = out.read_text()
     _no_markup(svg)
     assert "&lt;U&gt;" in svg
+
+
+def test_entities_and_backslashes_in_labels_are_escaped_for_graphviz() -> None:
+    # graphviz decodes entities in string labels and halves backslashes in HTML-like ones
+    assert attr_list(label="a&amp;b") == '[label="a&amp;amp;b"]'
+    assert html_text("a&b\\c") == "a&amp;b\\\\c"
+
+
+@needs_dot
+def test_a_name_with_an_entity_and_backslashes_is_drawn_as_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    text = (ROOT / "tests" / "data" / "examples" / "e1_line_depot.yaml").read_text("utf-8")
+    text = text.replace("name: example-line-depot", "name: 'm&amp;b\\\\c'")
+    text = text.replace("depot: [n2]", "'r&amp;\\\\x': [n2]").replace(
+        "{at: depot}", "{at: 'r&amp;\\\\x'}"
+    )
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(text, "utf-8")
+    out = tmp_path / "map.svg"
+    assert run(["render", str(scenario), "-o", str(out)]) == 0, capsys.readouterr().err
+    root = ET.fromstring(out.read_text("utf-8"))
+    texts = [t.text or "" for t in root.iter() if t.tag.endswith("text")]
+    assert any(t.startswith("m&amp;b\\\\c") for t in texts), texts  # the title
+    assert any("region r&amp;\\\\x" in t for t in texts), texts  # the legend

@@ -122,13 +122,16 @@ def attr_list(**attrs: str | float | int | None) -> str:
         if isinstance(value, Html):
             parts.append(f"{key}=<{value}>")
         else:
-            parts.append(f"{key}={quote(str(value))}")
+            # graphviz decodes HTML entities in every string attribute: '&' is written as
+            # an entity itself, so a name 'a&amp;b' is drawn as written
+            parts.append(f"{key}={quote(str(value).replace('&', '&amp;'))}")
     return "[" + ", ".join(parts) + "]" if parts else ""
 
 
 def html_text(text: object) -> str:
-    """Escape text for an HTML-like label."""
-    return html.escape(str(text), quote=True)
+    """Escape text for an HTML-like label (graphviz reads a pair of backslashes there as
+    one, even written as character references, so each is doubled)."""
+    return html.escape(str(text), quote=True).replace("\\", "\\\\")
 
 
 __all__ = [
