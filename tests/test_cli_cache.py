@@ -115,3 +115,18 @@ def test_a_corrupt_entry_warns_and_changes_nothing(
     assert (code, out) == cold[:2]
     assert f"syncguard: warning: planner cache: {victim}: ignored (" in err
     assert victim.read_text().startswith('{"format":"syncguard-planner-cache/1"')  # replaced
+
+
+@pytest.mark.parametrize("command", ["info", "clear", "verify"])
+@pytest.mark.parametrize("name", ["x" * 300, ""])
+def test_a_cache_name_the_system_refuses_is_bad_usage(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str, name: str
+) -> None:
+    scenario = Path(__file__).parent / "data" / "examples" / "e3_no_energy.yaml"
+    args = ["cache", command] if command != "verify" else ["verify", str(scenario)]
+    code, _, err = cli(
+        capsys, *args, "--cache", name, *(["--out-dir", str(tmp_path)] * (command == "verify"))
+    )
+    assert code == 2, err
+    assert err.startswith("--cache") and "internal error" not in err
+    assert ("File name too long" in err) if name else ("not an empty name" in err)

@@ -48,8 +48,13 @@ def cache_directory(cache: str | None, no_cache: bool) -> Path | None:
         return None
     if cache is not None:  # an option given beats the environment
         path = Path(cache)
-        if path.exists() and not path.is_dir():
-            raise fail(f"--cache {cache}: not a directory")
+        try:
+            if path.exists() and not path.is_dir():
+                raise fail(f"--cache {cache}: not a directory")
+            if not cache.strip():
+                raise fail("--cache: needs a directory, not an empty name")
+        except OSError as exc:  # a name too long, a component that is not a directory...
+            raise fail(f"--cache {cache}: {exc.strerror or exc}") from None
         return path
     if os.environ.get(store.OFF_ENV):
         return None
@@ -78,7 +83,10 @@ def info(cache: CacheOpt = None) -> None:
     Exit status: 0, or 2 for bad usage.
     """
     disk = _store(cache)
-    stats = disk.info()
+    try:
+        stats = disk.info()
+    except OSError as exc:
+        raise fail(f"planner cache {disk.root}: {exc.strerror or exc}") from None
     out = output.stdout()
     out.print(f"planner cache: {disk.root}", markup=False)
     out.print(
@@ -96,7 +104,10 @@ def clear(cache: CacheOpt = None) -> None:
     Exit status: 0, or 2 for bad usage.
     """
     disk = _store(cache)
-    count = disk.clear()
+    try:
+        count = disk.clear()
+    except OSError as exc:
+        raise fail(f"planner cache {disk.root}: {exc.strerror or exc}") from None
     output.stdout().print(f"removed {count} entries from {disk.root}", markup=False)
     raise typer.Exit(OK)
 
