@@ -1,7 +1,8 @@
 """Helpers shared by the commands: loading a scenario, writing files and pictures, Ctrl-C.
 
 Each turns what :mod:`syncguard.scenario` and :mod:`syncguard.views` raise into the command's
-output and exit code: the message on standard error and exit 2 (130 for Ctrl-C).
+output and exit code: the message on standard error and exit 2 (130 for Ctrl-C, 143 for SIGTERM,
+141 for a closed standard output: :func:`exit_130_on_ctrl_c`, :func:`stopped`).
 
 Every file a command writes goes through :func:`write_file` (or, for pictures,
 :func:`render_or_exit`): a path that cannot be written is exit 2 with a message that names it,
@@ -16,7 +17,9 @@ from __future__ import annotations
 import contextlib
 import errno
 import json
+import math
 import os
+import re
 import shutil
 import stat
 import sys
@@ -27,9 +30,10 @@ from typing import Any, TypeVar
 import typer
 
 from syncguard.cli import output
-from syncguard.cli.exit_codes import BAD_INPUT, INTERRUPTED
+from syncguard.cli.exit_codes import BAD_INPUT, BROKEN_PIPE, INTERRUPTED, TERMINATED
 from syncguard.model.exceptions import ScenarioError
 from syncguard.scenario import Scenario, load_scenario
+from syncguard.verifier.processes import terminated
 from syncguard.views import files
 from syncguard.views.dot import INSTALL_HINT, GraphvizNotFound, RenderError
 from syncguard.views.files import OutputError
@@ -52,9 +56,37 @@ def load_or_exit(path: str) -> Scenario:
         raise typer.Exit(BAD_INPUT) from None
 
 
+def stopped(*, end_line: bool = False) -> typer.Exit:
+    """A stop (Ctrl-C, or SIGTERM: :mod:`syncguard.verifier.processes`): print ``interrupted``
+    (exit 130) or ``terminated`` (exit 143) on standard error; return the exit to raise.
+    ``end_line``: first end a line that a progress count left open on a terminal. Nothing is
+    printed when standard error is closed."""
+    code, word = (TERMINATED, "terminated") if terminated() else (INTERRUPTED, "interrupted")
+    err = output.stderr()
+    try:
+        if end_line and sys.stderr.isatty():
+            err.print("", markup=False)
+        err.print(word, markup=False)
+    except OSError as exc:
+        if not output.closed_stream(exc):
+            raise
+        output.silence_closed_streams()
+    return typer.Exit(code)
+
+
+def closed_output() -> typer.Exit:
+    """Standard output was closed by its reader (``| head -1``): print nothing more, exit 141
+    (128 + SIGPIPE, as a shell reports a process a closed pipe stopped)."""
+    output.silence_closed_streams()
+    return typer.Exit(BROKEN_PIPE)
+
+
 @contextlib.contextmanager
 def exit_130_on_ctrl_c(*, end_line: bool = False) -> Iterator[None]:
-    """Ctrl-C in the block: print ``interrupted`` on standard error and exit 130.
+    """Ctrl-C in the block: print ``interrupted`` on standard error and exit 130; SIGTERM
+    (:class:`~syncguard.verifier.processes.Terminated`, a ``KeyboardInterrupt``): print
+    ``terminated`` and exit 143 (:func:`stopped`). A closed standard output: exit 141, silently
+    (:func:`closed_output`).
 
     (typer itself would turn the ``KeyboardInterrupt`` into a silent exit 130.) The block must
     write no file before its work is done, so an interrupted command leaves none; files are
@@ -64,11 +96,89 @@ def exit_130_on_ctrl_c(*, end_line: bool = False) -> Iterator[None]:
     try:
         yield
     except KeyboardInterrupt:
-        err = output.stderr()
-        if end_line and sys.stderr.isatty():
-            err.print("", markup=False)
-        err.print("interrupted", markup=False)
-        raise typer.Exit(INTERRUPTED) from None
+        raise stopped(end_line=end_line) from None
+    except OSError as exc:
+        if not output.closed_stream(exc):
+            raise
+        raise closed_output() from None
+
+
+MAX_SECONDS = 1_000_000
+"""The largest budget an option takes (about 11.6 days): z3 counts its timeout in milliseconds
+in 32 bits."""
+
+
+MAX_JOBS = 256
+"""The most worker processes ``--jobs`` takes (each imports z3; more would run out of memory or
+of file descriptors long before they helped)."""
+
+
+class OptionValueError(typer.BadParameter):
+    """A bad value of an option: printed as the one line ``--OPTION: why`` (exit 2)."""
+
+
+def shown_value(text: str) -> str:
+    """An option's value as a message shows it: as given, but a long one cut short."""
+    return text if len(text) <= 40 else f"{text[:30]}... ({len(text)} characters)"
+
+
+def seconds_option(option: str) -> Callable[[str], float]:
+    """The parser of a budget option (``--timeout``): a number of seconds greater than 0 and
+    at most :data:`MAX_SECONDS`; ``nan``, ``inf`` and the like are refused (exit 2)."""
+
+    def parse(text: str) -> float:
+        given = str(text).strip()
+        shown = shown_value(given)
+        try:
+            value = float(given)
+        except ValueError:
+            raise OptionValueError(
+                f"{option}: must be a positive number of seconds, not {shown!r}"
+            ) from None
+        if math.isnan(value) or value <= 0:
+            raise OptionValueError(f"{option}: must be a positive number of seconds, not {shown}")
+        if value > MAX_SECONDS:
+            raise OptionValueError(f"{option}: must be at most {MAX_SECONDS} seconds, not {shown}")
+        return value
+
+    return parse
+
+
+_WHOLE = re.compile(r"[+-]?[0-9]+")
+
+MAX_DIGITS = 18
+"""The most digits a whole-number option takes (a seed, say); bounded options say their bound."""
+
+
+def whole_option(
+    option: str, *, low: int | None = None, high: int | None = None
+) -> Callable[[str], int]:
+    """The parser of a whole-number option (``--jobs``, ``--seeds``, a seed), from ``low`` to
+    ``high`` when given, else of at most :data:`MAX_DIGITS` digits: anything else is one line
+    naming ``option`` (exit 2)."""
+
+    def parse(text: str) -> int:
+        given = str(text).strip()
+        shown = shown_value(given)
+        if not _WHOLE.fullmatch(given):
+            raise OptionValueError(f"{option}: must be a whole number, not {shown!r}")
+        negative = given.startswith("-")
+        if len(given.lstrip("+-").lstrip("0")) > MAX_DIGITS:  # int() refuses 4300 digits
+            if high is not None and not negative:
+                raise OptionValueError(f"{option}: must be at most {high}, not {shown}")
+            if low is not None and negative:
+                raise OptionValueError(f"{option}: must be at least {low}, not {shown}")
+            raise OptionValueError(
+                f"{option}: must be a whole number of at most {MAX_DIGITS} digits, not {shown}"
+            )
+        value = int(given)
+        if low is not None and value < low:
+            raise OptionValueError(f"{option}: must be at least {low}, not {shown}")
+        if high is not None and value > high:
+            raise OptionValueError(f"{option}: must be at most {high}, not {shown}")
+        return value
+
+    return parse
 
 
 def _named(path: str | Path) -> str:

@@ -12,3 +12,8 @@ INTERNAL = 4
 """Internal error: a bug in syncguard."""
 INTERRUPTED = 130
 """Interrupted (Ctrl-C)."""
+BROKEN_PIPE = 141
+"""Standard output (or error) was closed by its reader, e.g. ``| head -1`` (128 + SIGPIPE, what a
+shell reports for a process a closed pipe stops); nothing more is printed."""
+TERMINATED = 143
+"""Terminated by SIGTERM (128 + SIGTERM), as a CI timeout does; stopped like on Ctrl-C."""

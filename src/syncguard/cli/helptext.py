@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import textwrap
 from collections.abc import Sequence
+from typing import Any
 
 from typer._click import Context, HelpFormatter  # typer vendors click (typer._click)
 from typer.core import TyperArgument, TyperCommand, TyperGroup
@@ -114,9 +115,18 @@ def argument_name(param: TyperArgument) -> str:
 
 
 class Command(TyperCommand):
-    """A command whose usage line and argument list name arguments by their metavar."""
+    """A command whose usage line and argument list name arguments by their metavar, and that
+    stops on Ctrl-C (exit 130), SIGTERM (143) and a closed standard output (141) as every
+    command does (:func:`syncguard.cli.common.exit_130_on_ctrl_c`: typer would exit 130
+    silently, click exit 1 on a closed pipe)."""
 
     context_class = HelpContext
+
+    def invoke(self, ctx: Context) -> Any:
+        from syncguard.cli.common import exit_130_on_ctrl_c  # the commands' module, not help's
+
+        with exit_130_on_ctrl_c():
+            return super().invoke(ctx)
 
     def collect_usage_pieces(self, ctx: Context) -> list[str]:
         pieces = [self.options_metavar] if self.options_metavar else []

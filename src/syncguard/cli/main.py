@@ -30,7 +30,9 @@ from syncguard.cli import (
     validate_cmd,
     verify_cmd,
 )
-from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, INTERRUPTED, OK
+from syncguard.cli.common import OptionValueError, closed_output, stopped
+from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, OK
+from syncguard.verifier.processes import sigterm_as_interrupt
 from syncguard.views.files import OutputError
 
 COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
@@ -60,7 +62,8 @@ Run 'syncguard COMMAND -h' for the options of a command.
 
 Exit status: 0 success; 1 a property is violated, a verdict is not as expected, or (plan) there
 is no plan; 2 bad input or usage; 3 no violation but some verdict unknown; 4 internal error (a
-bug: please report it); 130 interrupted.
+bug: please report it); 130 interrupted (Ctrl-C); 141 standard output closed (| head); 143
+terminated (SIGTERM).
 """
 
 CONTEXT_SETTINGS: dict[str, Any] = {
@@ -139,7 +142,15 @@ def _alternatives(exc: Exception) -> list[str] | None:
 
 
 def _show_usage_error(exc: TyperException) -> None:
-    """Print a usage error as click does, with "did you mean ...?" for an unknown option."""
+    """Print a usage error as click does, with "did you mean ...?" for an unknown option; a bad
+    option value of :mod:`syncguard.cli.common`'s parsers as its one line."""
+    if isinstance(exc, OptionValueError):
+        output.stderr().print(exc.message, markup=False)
+        return
+    cause = exc.__cause__ or exc.__context__
+    if isinstance(cause, OptionValueError):  # click wraps what a parser raised
+        output.stderr().print(cause.message, markup=False)
+        return
     alternatives = _alternatives(exc)
     if alternatives:
         name = getattr(exc, "option_name", "")
@@ -156,6 +167,10 @@ def _show_usage_error(exc: TyperException) -> None:
 def run(argv: Sequence[str] | None = None) -> int:
     """Run the command line and return its exit code (never raises, never a traceback).
 
+    SIGTERM stops a command as Ctrl-C does, with exit 143 and ``terminated``
+    (:func:`~syncguard.verifier.processes.sigterm_as_interrupt`); a standard output closed by
+    its reader stops it silently with exit 141.
+
     Parameters
     ----------
     argv
@@ -166,9 +181,27 @@ def run(argv: Sequence[str] | None = None) -> int:
     int
         The exit code of docs/design.md §8.
     """
-    command = typer.main.get_command(build_app())
     args = list(sys.argv[1:] if argv is None else argv)
     try:
+        with sigterm_as_interrupt():
+            code = _run(args)
+            return _flushed(code)
+    except KeyboardInterrupt:  # a stop outside the commands (e.g. while printing an error)
+        return _exit_code(stopped())
+    except OSError as exc:  # standard error closed while an error was printed
+        if output.closed_stream(exc):
+            return _exit_code(closed_output())
+        raise
+
+
+def _exit_code(exit: typer.Exit) -> int:
+    return int(exit.exit_code)
+
+
+def _run(args: list[str]) -> int:
+    """:func:`run` within the SIGTERM handler."""
+    try:
+        command = typer.main.get_command(build_app())
         result = command.main(args=args, prog_name="syncguard", standalone_mode=False)
     except typer.Exit as exc:
         return int(exc.exit_code)
@@ -179,12 +212,30 @@ def run(argv: Sequence[str] | None = None) -> int:
         _show_usage_error(exc)
         return BAD_INPUT
     except (KeyboardInterrupt, typer.Abort):
-        output.stderr().print("interrupted", markup=False)
-        return INTERRUPTED
+        return _exit_code(stopped())
+    except SystemExit:  # click's own exit on a closed standard output (help, --version)
+        if output.std_stream_closed():
+            return _exit_code(closed_output())
+        raise
     except Exception as exc:  # every other exception is a bug: say so, ask for a report
+        if output.closed_stream(exc):
+            return _exit_code(closed_output())
         _show_bug(exc)
         return INTERNAL
     return int(result) if isinstance(result, int) else OK
+
+
+def _flushed(code: int) -> int:
+    """``code``, once what is buffered for standard output is written; 141 (silently) when its
+    reader is gone, which the interpreter's last flush would otherwise report."""
+    try:
+        sys.stdout.flush()
+    except OSError as exc:
+        if output.closed_stream(exc):
+            return _exit_code(closed_output())
+    except ValueError:  # closed by the caller
+        pass
+    return code
 
 
 def _show_bug(exc: Exception) -> None:

@@ -13,6 +13,7 @@ from syncguard.cli.common import (
     exit_130_on_ctrl_c,
     fail,
     load_or_exit,
+    whole_option,
     write_json,
 )
 from syncguard.cli.exit_codes import OK
@@ -42,7 +43,13 @@ RandomOpt = Annotated[
     ),
 ]
 SeedOpt = Annotated[
-    int, typer.Option("--seed", metavar="N", help="Seed of the random disturbances.")
+    int,
+    typer.Option(
+        "--seed",
+        metavar="N",
+        help="Seed of the random disturbances.",
+        parser=whole_option("--seed"),
+    ),
 ]
 OutOpt = Annotated[
     str | None,
@@ -70,7 +77,8 @@ def simulate(
     sync events and planner calls.
 
     Exit status: 0 when the run ran (aborted or not), 2 for bad input (or an output file that
-    cannot be written), 130 when interrupted (then no file is written).
+    cannot be written), 130 when interrupted and 143 when terminated (then no file is
+    written).
     """
     with exit_130_on_ctrl_c():
         _simulate(scenario, random_disturbances, seed, out_file, as_json)

@@ -12,10 +12,14 @@ from rich.console import Console
 
 from syncguard.cli import helptext, output
 from syncguard.cli.common import (
+    MAX_JOBS,
+    OptionValueError,
     check_directory,
     exit_130_on_ctrl_c,
     fail,
     load_or_exit,
+    shown_value,
+    whole_option,
     write_file,
 )
 from syncguard.cli.exit_codes import OK
@@ -25,12 +29,18 @@ from syncguard.views.sweep_report import sweep_csv, sweep_lines
 
 
 def _levels(text: str) -> list[float]:
+    """The levels of ``--levels``, or the one-line usage error (exit 2)."""
     try:
         values = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
-        raise typer.BadParameter("levels are numbers separated by commas, e.g. 0,0.1,0.2") from None
-    if not values or any(not 0.0 <= v <= 1.0 for v in values):
-        raise typer.BadParameter("every level must be between 0 and 1")
+        raise OptionValueError(
+            "--levels: levels are numbers separated by commas, e.g. 0,0.1,0.2, "
+            f"not {shown_value(text)!r}"
+        ) from None
+    if not values or any(not 0.0 <= v <= 1.0 for v in values):  # nan is refused too
+        raise OptionValueError(
+            f"--levels: every level must be between 0 and 1, not {shown_value(text)}"
+        )
     return values
 
 
@@ -55,23 +65,33 @@ LevelsOpt = Annotated[
         help="Disturbance levels between 0 and 1, separated by commas.",
     ),
 ]
+MAX_SEEDS = 1_000_000
+"""The most runs per level ``--seeds`` takes."""
 SeedsOpt = Annotated[
     int,
     typer.Option(
-        "--seeds", min=1, metavar="N", help="Runs per level, with seeds from --first-seed on."
+        "--seeds",
+        metavar="N",
+        help=f"Runs per level (at most {MAX_SEEDS}), with seeds from --first-seed on.",
+        parser=whole_option("--seeds", low=1, high=MAX_SEEDS),
     ),
 ]
-FirstSeedOpt = Annotated[int, typer.Option("--first-seed", metavar="N", help="The first seed.")]
-CPUS = os.cpu_count() or 1
+FirstSeedOpt = Annotated[
+    int,
+    typer.Option(
+        "--first-seed", metavar="N", help="The first seed.", parser=whole_option("--first-seed")
+    ),
+]
+CPUS = min(os.cpu_count() or 1, MAX_JOBS)
 """The default of ``--jobs``."""
 JobsOpt = Annotated[
     int,
     typer.Option(
         "--jobs",
-        min=1,
         metavar="N",
-        help="Worker processes.",
+        help=f"Worker processes (at most {MAX_JOBS}).",
         show_default="the number of CPUs",
+        parser=whole_option("--jobs", low=1, high=MAX_JOBS),
     ),
 ]
 CsvOpt = Annotated[str, typer.Option("--csv", metavar="FILE", help="CSV file to write.")]
@@ -98,7 +118,8 @@ def sweep_command(
     conditions held) and, with --png, a plot. The same seeds give the same CSV.
 
     Exit status: 0, 2 for bad input (no envelope, a bad level, an output file that cannot be
-    written), 130 when interrupted (every worker is stopped and no file is written).
+    written), 130 when interrupted and 143 when terminated (every worker is stopped and no
+    file is written).
     """
     with exit_130_on_ctrl_c(end_line=True):
         _sweep(scenario, levels, seeds, first_seed, jobs, csv_path, png_path)

@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 
 from syncguard.cli import helptext, output
 from syncguard.cli.common import check_directory, load_or_exit, render_or_exit, write_file
@@ -131,7 +130,7 @@ def show(
     first, last = parse_steps(steps_opt, trace.records[-1].step)
     out = output.stdout()
     if not out.is_terminal:
-        out = Console(soft_wrap=True, highlight=False, width=100_000)
+        out = output.console(width=100_000)
     for line in header_lines(trace, trace_file):
         out.print(line, markup=False)
     table, shown = trace_table(trace, names, first, last, changes=changes)

@@ -20,8 +20,8 @@ from rich.console import Console
 
 from syncguard.cli import helptext, output
 from syncguard.cli.cache_cmd import CacheOpt, NoCacheOpt, cache_directory
-from syncguard.cli.common import write_json
-from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, INTERRUPTED, OK, UNKNOWN, VIOLATED
+from syncguard.cli.common import MAX_JOBS, seconds_option, stopped, whole_option, write_json
+from syncguard.cli.exit_codes import BAD_INPUT, INTERNAL, OK, UNKNOWN, VIOLATED
 from syncguard.model.exceptions import Problem, ScenarioError
 from syncguard.model.properties import NEEDS_AGENT, TAKES_NO_AGENT, is_property_name
 from syncguard.planner import store
@@ -59,10 +59,21 @@ class Job:
     entry: CheckEntry
 
 
+def _name_parts(path: str) -> tuple[str, ...]:
+    """The parts of ``path`` without its suffix; a path with no name (``''``, ``.``, ``/``)
+    is ``("scenario",)``."""
+    pure = PurePath(path)
+    try:
+        pure = pure.with_suffix("")
+    except ValueError:  # no name to take a suffix from
+        pass
+    return pure.parts if pure.name else ("scenario",)
+
+
 def file_labels(paths: list[str]) -> list[str]:
     """A distinct name per file for trace files: its stem, with parent directories prefixed
     (``fig2_demo-scenario``) where stems collide."""
-    parts = [PurePath(p).with_suffix("").parts or (p,) for p in paths]
+    parts = [_name_parts(p) for p in paths]
     depth = [1] * len(paths)
     while True:
         labels = ["-".join(ps[-d:]) for ps, d in zip(parts, depth, strict=True)]
@@ -88,7 +99,7 @@ def _usage(message: str) -> typer.Exit:
     return typer.Exit(BAD_INPUT)
 
 
-def _options(prop: str | None, agent: str | None, timeout: float | None, jobs: int | None) -> None:
+def _options(prop: str | None, agent: str | None) -> None:
     if prop is not None and prop not in PROPERTIES:
         raise _usage(f"--property: unknown property {prop!r} (one of: {', '.join(PROPERTIES)})")
     if prop is None and agent is not None:
@@ -97,10 +108,7 @@ def _options(prop: str | None, agent: str | None, timeout: float | None, jobs: i
         raise _usage(f"--property {prop} needs --agent AGENT")
     if prop in TAKES_NO_AGENT and agent is not None:
         raise _usage(f"--property {prop} takes no --agent")
-    if timeout is not None and not timeout > 0:
-        raise _usage(f"--timeout: must be a positive number of seconds, not {timeout:g}")
-    if jobs is not None and jobs < 1:
-        raise _usage(f"--jobs ({JOBS_ENV}): must be at least 1, not {jobs}")
+    # --timeout and --jobs were checked by their parsers (seconds_option, whole_option)
 
 
 def _jobs(
@@ -199,8 +207,10 @@ TimeoutOpt = Annotated[
     typer.Option(
         "--timeout",
         metavar="SECONDS",
-        help="Stop a check still running after this many seconds; its verdict is then unknown.",
+        help="Stop a check still running after this many seconds (at most 1000000); its "
+        "verdict is then unknown.",
         show_default=False,
+        parser=seconds_option("--timeout"),
     ),
 ]
 
@@ -214,9 +224,11 @@ JobsOpt = Annotated[
         metavar="N",
         envvar=JOBS_ENV,
         show_envvar=True,
-        help="Run up to N worker processes: checks, and the subtrees of one check's search, "
-        "run at once. The report is the same whatever N; --timeout applies to each check.",
+        help="Run up to N worker processes (at most 256): checks, and the subtrees of one "
+        "check's search, run at once. The report is the same whatever N; --timeout applies to "
+        "each check.",
         show_default="the CPUs available",
+        parser=whole_option(f"--jobs ({JOBS_ENV})", low=1, high=MAX_JOBS),
     ),
 ]
 
@@ -255,13 +267,14 @@ def verify(
 
     Exit status: 0 if every verdict matches its expect (a check without expect must hold); 1
     if one differs or is violated; 3 if the rest is fine but some verdict is unknown; 2 for bad
-    input; 4 for an internal error; 130 when interrupted.
+    input; 4 for an internal error; 130 when interrupted, 143 when terminated (SIGTERM); 141
+    when standard output was closed.
     """
-    _options(prop, agent, timeout, jobs)
+    _options(prop, agent)
     directory = cache_directory(cache, no_cache)
     err = output.stderr()
     inputs = [_load(err, i, path, prop, agent, plans) for i, path in enumerate(files)]
-    workers = available_cpus() if jobs is None else jobs
+    workers = min(available_cpus(), MAX_JOBS) if jobs is None else jobs
     pool = _pool(workers, scheduler)
     with store.using(directory):  # the workers started inside inherit it
         results = _check_all(files, inputs, timeout, Path(out_dir), pool)
@@ -360,10 +373,9 @@ def _check_all(
 
         try:
             pool.run_all(work, on_start=shown.start, on_progress=shown.progress, on_done=done)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt:  # Ctrl-C, or SIGTERM (processes.Terminated)
             # every worker is already killed; say so, and report nothing as a verdict
-            output.stderr().print("interrupted", markup=False)
-            raise typer.Exit(INTERRUPTED) from None
+            raise stopped() from None
     results: list[list[CheckResult]] = [[] for _ in files]
     for job, result in zip(jobs, checked, strict=True):
         assert result is not None
@@ -471,7 +483,7 @@ def _report(fmt: Format, files: list[FileResult], out_dir: str) -> None:
     else:
         out = output.stdout()
         if not out.is_terminal:  # a log or a pipe: never truncate a file name or a label
-            out = Console(soft_wrap=True, highlight=False, width=100_000)
+            out = output.console(width=100_000)
         output.print_blocks(out, text_report(files, out_dir))
 
 

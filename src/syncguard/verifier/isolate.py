@@ -6,9 +6,12 @@ a ``KeyboardInterrupt``. :class:`CheckPool` therefore runs each
 context: nothing of the parent's state is inherited), waits for them with deadlines in one
 event loop of the calling thread, and kills a worker when its check's deadline passes (the
 verdict is then ``unknown``, "budget of S s exhausted") or every worker when the parent is
-interrupted (the ``KeyboardInterrupt`` is re-raised after the kills, never turned into a
-verdict). A killed worker is replaced by a fresh one for the next check; one that survives is
-reused, so a scenario is loaded once per worker and the import of z3 is paid once per worker.
+interrupted (the ``KeyboardInterrupt``, or the
+:class:`~syncguard.verifier.processes.Terminated` of a SIGTERM, is re-raised after the kills,
+never turned into a verdict). Workers ignore SIGINT and SIGTERM and die with the parent, even
+one killed with SIGKILL (:func:`~syncguard.verifier.processes.worker_started`). A killed
+worker is replaced by a fresh one for the next check; one that survives is reused, so a
+scenario is loaded once per worker and the import of z3 is paid once per worker.
 :class:`IsolatedChecker` is the pool of one worker, one check at a time.
 
 What the workers run are units (:mod:`syncguard.verifier.units`): a check's first unit, then
@@ -29,7 +32,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
 import time
 import traceback
 from collections.abc import Callable, Sequence
@@ -39,7 +41,12 @@ from multiprocessing.process import BaseProcess
 from typing import Any, Self
 
 from syncguard.scenario import Scenario
-from syncguard.verifier.processes import sigint_ignored_by_children
+from syncguard.verifier.processes import (
+    dies_with_parent_thread,
+    raise_if_terminated,
+    sigint_ignored_by_children,
+    worker_started,
+)
 from syncguard.verifier.search import SearchCounts
 from syncguard.verifier.units import (
     TEST_SLEEP_ENV,
@@ -78,8 +85,10 @@ def available_cpus() -> int:
     return os.cpu_count() or 1
 
 
-def _worker(conn: Connection) -> None:  # pragma: no cover - runs in the child process
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and kills us
+def _worker(
+    conn: Connection, parent: int, pdeathsig: bool
+) -> None:  # pragma: no cover - runs in the child process
+    worker_started(parent, pdeathsig=pdeathsig)  # the parent handles Ctrl-C and SIGTERM
     scenarios: dict[tuple[str, str], Scenario] = {}
     conn.send(("ready",))
     while True:
@@ -200,7 +209,12 @@ class CheckPool:
         """Start a worker (it says ``ready`` when it has imported everything); or the reason
         it could not be started."""
         parent, child = self._ctx.Pipe()
-        proc = self._ctx.Process(target=_worker, args=(child,), daemon=True, name="syncguard-check")
+        proc = self._ctx.Process(
+            target=_worker,
+            args=(child, os.getpid(), dies_with_parent_thread()),
+            daemon=True,
+            name="syncguard-check",
+        )
         with sigint_ignored_by_children():
             try:
                 proc.start()
@@ -277,6 +291,7 @@ class CheckPool:
 
         def died(w: _Worker) -> None:
             w.proc.join(0.5)  # its pipe may close before it is reaped: wait for its exit code
+            raise_if_terminated()  # killed by the SIGTERM that stops this process: no failure
             code = self._drop(w)
             if not w.ready:
                 self._start_failed(

@@ -12,15 +12,16 @@ turns z3's "interrupted from keyboard" back into it), and with workers the paren
 worker at once and re-raises it. The workers ignore SIGINT from the moment they start, so a
 Ctrl-C sent to the whole process group (what a terminal does) reaches only the parent and no
 worker prints a traceback; one that still sees an interrupt (z3 takes SIGINT for itself while
-it solves) reports it to the parent instead of a row.
+it solves) reports it to the parent instead of a row. SIGTERM stops a sweep the same way
+(:mod:`syncguard.verifier.processes`); the workers ignore it too and die with the parent, even
+one killed with SIGKILL.
 """
 
 from __future__ import annotations
 
 import contextlib
 import multiprocessing as mp
-import pickle
-import signal
+import os
 import time
 import weakref
 from collections.abc import Callable, Iterable, Sequence
@@ -33,7 +34,13 @@ from syncguard.model import Mission
 from syncguard.model.properties import PropertySpec
 from syncguard.planner.cache import CachingPlanner
 from syncguard.scenario import load_scenario
-from syncguard.verifier.processes import sigint_ignored_by_children
+from syncguard.verifier.processes import (
+    dies_with_parent_thread,
+    portable,
+    raise_if_terminated,
+    sigint_ignored_by_children,
+    worker_started,
+)
 from syncguard.verifier.properties import judge
 
 COLUMNS = ("seed", "level", "task_time", "aborted", "conditions_held", "disturbances", "recoveries")
@@ -137,15 +144,18 @@ _STOP_SECONDS = 2.0
 """How long idle workers are given to exit by themselves once the sweep is done."""
 
 
-def _sweep_worker(conn: Connection, path: str) -> None:  # pragma: no cover - a child process
+def _sweep_worker(
+    conn: Connection, path: str, parent: int, pdeathsig: bool
+) -> None:  # pragma: no cover - a child process
     """A worker: load the scenario, then run each ``(index, level, seed)`` it is sent and send
     back ``("row", index, row)``, ``("interrupted", index)`` or ``("error", index, exc)``;
-    ``None`` (or a closed pipe) ends it."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and kills us
+    ``None`` (or a closed pipe) ends it. It ignores SIGINT and SIGTERM (the parent handles
+    both and kills its workers) and dies with its parent."""
+    worker_started(parent, pdeathsig=pdeathsig)
     try:
         _init_worker(path)
     except BaseException as exc:
-        conn.send(("error", -1, _portable(exc)))
+        conn.send(("error", -1, portable(exc)))
         return
     while True:
         try:
@@ -160,20 +170,11 @@ def _sweep_worker(conn: Connection, path: str) -> None:  # pragma: no cover - a 
         except KeyboardInterrupt:  # z3 took a SIGINT meant for the parent
             message = ("interrupted", index)
         except BaseException as exc:
-            message = ("error", index, _portable(exc))
+            message = ("error", index, portable(exc))
         try:
             conn.send(message)
         except (EOFError, OSError):  # the parent is gone
             return
-
-
-def _portable(exc: BaseException) -> BaseException:
-    """``exc`` if it survives pickling, else a ``RuntimeError`` that says what it was."""
-    try:
-        pickle.loads(pickle.dumps(exc))
-    except Exception:
-        return RuntimeError(f"{type(exc).__name__}: {exc}")
-    return exc
 
 
 class _Pool:
@@ -202,7 +203,8 @@ class _Pool:
         with sigint_ignored_by_children():
             for _ in range(self._jobs):
                 here, there = ctx.Pipe()
-                proc = ctx.Process(target=_sweep_worker, args=(there, self._path), daemon=True)
+                args = (there, self._path, os.getpid(), dies_with_parent_thread())
+                proc = ctx.Process(target=_sweep_worker, args=args, daemon=True)
                 self._workers.append((proc, here))  # before the start: killed if it fails
                 proc.start()
                 there.close()
@@ -237,6 +239,7 @@ class _Pool:
                 except (EOFError, OSError):
                     proc = procs[ready]
                     proc.join(1.0)
+                    raise_if_terminated()  # killed by the SIGTERM that stops this process
                     raise RuntimeError(f"a sweep worker died (exit code {proc.exitcode})") from None
                 kind, index = message[0], message[1]
                 if kind == "interrupted":
