@@ -246,7 +246,8 @@ def read_scenario_bytes(path: str | os.PathLike[str]) -> bytes:
                 raise _too_big(filename, info.st_size)
             raw = handle.read(MAX_FILE_BYTES + 1)  # the file may grow while read
     except FileNotFoundError:
-        raise ScenarioError([Problem(filename, 0, 0, "", "no such file")]) from None
+        missing = "no such file" if filename else "no such file (the file name is empty)"
+        raise ScenarioError([Problem(filename, 0, 0, "", missing)]) from None
     except IsADirectoryError:  # pragma: no cover - stat says so first
         raise ScenarioError([Problem(filename, 0, 0, "", "is a directory, not a file")]) from None
     except OSError as exc:

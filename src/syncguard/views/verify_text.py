@@ -13,6 +13,7 @@ from rich.table import Table
 from rich.text import Text
 
 from syncguard.verifier.report import CheckResult, FileResult
+from syncguard.views.printable import printable
 
 MARKS = {True: "✓", False: "✗", None: "-"}
 """The match column: as expected, not as expected, no ``expect`` given."""
@@ -40,10 +41,10 @@ def summary_table(files: list[FileResult]) -> Table:
         table.add_column(name, justify=justify)  # type: ignore[arg-type]
     for f in files:
         if f.problems:
-            table.add_row(Text(f.path), "(scenario)", "invalid", "", MARKS[False], "")
+            table.add_row(Text(printable(f.path)), "(scenario)", "invalid", "", MARKS[False], "")
         for c in f.checks:
             table.add_row(  # paths and labels are data: never read as rich markup
-                Text(f.path),
+                Text(printable(f.path)),
                 Text(c.label),
                 c.status,
                 c.expect or "",
