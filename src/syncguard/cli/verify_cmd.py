@@ -7,6 +7,7 @@ so the output does not depend on ``--jobs``. See ``docs/verify.md`` for the exit
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 from collections import Counter
@@ -63,10 +64,8 @@ def _name_parts(path: str) -> tuple[str, ...]:
     """The parts of ``path`` without its suffix; a path with no name (``''``, ``.``, ``/``)
     is ``("scenario",)``."""
     pure = PurePath(path)
-    try:
+    with contextlib.suppress(ValueError):  # no name to take a suffix from
         pure = pure.with_suffix("")
-    except ValueError:  # no name to take a suffix from
-        pass
     return pure.parts if pure.name else ("scenario",)
 
 
