@@ -1,7 +1,8 @@
 """Why a planning problem has no plan, in people's words, from cheap checks without a solver.
 
-The solver's unsatisfiable core names the constraint groups in conflict (a site, a frozen
-prefix, a sync requirement). For each group of the core this module tries graph searches that
+The planner's conflict names the constraint groups in conflict (a site, a frozen prefix, a sync
+requirement): the preferred minimal conflict of :mod:`syncguard.planner.conflict`, a function
+of the problem alone. For each group of the conflict this module tries graph searches that
 over-approximate what an agent can do (hops inside the nodes it may enter; energy with every
 recharge it could possibly get, and no obligation to keep going after the visit), so a reason
 it finds is a proof that the group alone cannot be met:
@@ -9,10 +10,10 @@ it finds is a proof that the group alone cannot be met:
 - a site: no agent of its kinds, no such agent may enter its nodes, none is connected to it,
   the nearest one is more hops away than steps remain, or each one in range runs out of energy;
 - a sync requirement: the agent can reach none of its sync regions or partners in time;
-- an empty core (the start state itself admits no trajectory): an agent runs out of energy.
+- an empty conflict (the start state itself admits no trajectory): an agent runs out of energy.
 
 Groups with such a reason are reported alone (``site s2 cannot be visited: …``); otherwise the
-core is reported as it is, "between" only for two or more groups. Everything is in scenario
+conflict is reported as it is, "between" only for two or more groups. Everything is in scenario
 order (agents, nodes, the problem's groups), so the text is deterministic.
 """
 

@@ -27,6 +27,7 @@ from syncguard.model.constraints import (
     makespan,
     objective_value,
 )
+from syncguard.planner.conflict import Undecided, preferred_conflict, remembering
 from syncguard.planner.explain import explanation
 
 
@@ -53,7 +54,8 @@ class Solution:
 
 @dataclass(frozen=True)
 class Infeasible:
-    """No plan: the constraint groups of an unsatisfiable core, in people's words."""
+    """No plan: the preferred conflict of the constraint groups (:mod:`syncguard.planner.conflict`),
+    in people's words."""
 
     conflict: tuple[str, ...]
     stats: SolveStats
@@ -162,7 +164,7 @@ def solve(
     backend
         ``"z3"`` or ``"cadical"`` (:data:`Backend`); default: ``$SYNCGUARD_SOLVER``, else z3
         (:func:`solver_backend`). The canonical plan, the value and ``optimal`` are the same
-        on both; an infeasible problem's conflict may be another unsat core.
+        on both, and so is an infeasible problem's conflict.
 
     Returns
     -------
@@ -665,16 +667,28 @@ def _explain(
     problem: PlanningProblem, seed: int, timeout_ms: int | None, clock: Clock, solver: Backend
 ) -> Infeasible | Unknown:
     """Rebuild without pinning frozen prefixes into the domains, so every named group is
-    removable, and read the unsatisfiable core."""
+    removable, and find the preferred conflict of the groups in the problem's order (sites,
+    Φ, Ψ) by QuickXplain (:mod:`syncguard.planner.conflict`): a function of the problem alone,
+    settled by sat/unsat answers. The solver's cores only spare checks whose answer they imply
+    (a group containing a core is unsat), never decide one. An ``unknown`` answer gives
+    :class:`Unknown`: a conflict not proven preferred is never reported."""
     t0 = time.perf_counter()
     unrolling = Unrolling(problem, pin_frozen=False).build()
     session = new_session(solver, unrolling.text, seed, timeout_ms)
     clock.build += time.perf_counter() - t0
     guards = (*unrolling.site_guards, *unrolling.frozen_guards, *unrolling.sync_guards)
-    answer = _check(session, guards, clock)
-    if answer == "unknown":
+
+    def check(group: tuple[str, ...]) -> tuple[bool | None, tuple[str, ...]]:
+        answer = _check(session, group, clock)
+        if answer == "unknown":
+            return None, ()
+        return answer == "sat", session.core() if answer == "unsat" else ()
+
+    try:
+        conflict = preferred_conflict(guards, remembering(check))
+    except Undecided:
         return Unknown(session.last_reason, clock.stats())
-    if answer == "sat":
+    if conflict is None:
         raise InternalError("pinned and unpinned encodings disagree on feasibility")
-    labels = tuple(unrolling.groups[g].label for g in session.core())
+    labels = tuple(unrolling.groups[g].label for g in conflict)
     return Infeasible(labels, clock.stats())
