@@ -25,6 +25,8 @@ from pathlib import Path
 import pytest
 
 import syncguard.planner.alternatives as alternatives
+from support.procs import cpu_seconds as _cpu_seconds
+from support.procs import group as _group
 from support.terminal import SLOW
 from syncguard.encodings import Answer, Z3Session
 from syncguard.model.constraints import PlanningProblem
@@ -85,34 +87,6 @@ tasks:
   - {id: s, at: ["1,0"]}
 """
 """One agent, one site next to it and steps to spare: several optimal plans to list."""
-
-TICKS = os.sysconf("SC_CLK_TCK")
-
-
-def _stat(pid: int) -> list[str] | None:
-    """The fields of ``/proc/PID/stat`` after ``pid (comm)``, or ``None`` if it is gone."""
-    try:
-        text = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return None
-    return text[text.rindex(")") + 2 :].split()
-
-
-def _cpu_seconds(pid: int) -> float:
-    """User and system CPU time of ``pid`` so far (0 once it is gone)."""
-    fields = _stat(pid)
-    return 0.0 if fields is None else (int(fields[11]) + int(fields[12])) / TICKS
-
-
-def _group(pgid: int) -> list[int]:
-    """The live (not zombie) processes of process group ``pgid``."""
-    alive = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            fields = _stat(int(entry.name))
-            if fields is not None and int(fields[2]) == pgid and fields[0] != "Z":
-                alive.append(int(entry.name))
-    return alive
 
 
 def _workers(pgid: int) -> list[int]:

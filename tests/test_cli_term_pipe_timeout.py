@@ -32,6 +32,9 @@ from pathlib import Path
 
 import pytest
 
+from support.procs import alive as _alive
+from support.procs import cpu_seconds as _cpu
+from support.procs import group as _group
 from support.terminal import SLOW
 from syncguard.cli.common import seconds_option, whole_option
 from syncguard.cli.main import run
@@ -49,37 +52,7 @@ ENVELOPE = """\
 disturbances:
   envelope: {agents: [A], steps: [1, 10], radius: 1, energy_loss: 0, max_events: 1}
 """
-TICKS = os.sysconf("SC_CLK_TCK")
 F_SETPIPE_SZ = 1031  # Linux
-
-
-def _stat(pid: int) -> list[str] | None:
-    try:
-        text = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return None
-    return text[text.rindex(")") + 2 :].split()
-
-
-def _cpu(pid: int) -> float:
-    fields = _stat(pid)
-    return 0.0 if fields is None else (int(fields[11]) + int(fields[12])) / TICKS
-
-
-def _alive(pid: int) -> bool:
-    fields = _stat(pid)
-    return fields is not None and fields[0] != "Z"
-
-
-def _group(pgid: int) -> list[int]:
-    """The live processes of process group ``pgid`` (the run's, started in its own session)."""
-    found = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            fields = _stat(int(entry.name))
-            if fields is not None and int(fields[2]) == pgid and fields[0] != "Z":
-                found.append(int(entry.name))
-    return found
 
 
 def _children(pgid: int) -> list[int]:
