@@ -311,3 +311,39 @@ def test_without_graphviz_no_file_is_written_that_was_not_asked_for(
     assert code == 0, err
     assert dot.read_text("utf-8").startswith(start)
     assert stdout == f"wrote {dot}\n"
+
+
+E3 = ROOT / "tests" / "data" / "examples" / "e3_no_energy.yaml"
+
+
+def test_verify_out_dir_must_be_named(capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = cli(capsys, ["verify", str(E3), "--out-dir", ""])
+    assert code == 2 and err.strip() == "--out-dir: needs a directory, not an empty name"
+
+
+@pytest.mark.parametrize("kind", ["file", "directory"])
+def test_verify_never_replaces_a_file_that_is_not_a_trace(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], kind: str
+) -> None:
+    out = tmp_path / "t"
+    out.mkdir()
+    target = out / "e3_no_energy.0.plan.trace.json"
+    if kind == "file":
+        target.write_text("my notes\n")
+    else:
+        target.mkdir()
+    code, stdout, err = cli(capsys, ["verify", str(E3), "--out-dir", str(out)])
+    assert code == 2, err
+    assert f"--out-dir: {target} exists and is not a syncguard trace; not replaced" in err
+    assert stdout == ""  # refused before any work
+    assert target.read_text() == "my notes\n" if kind == "file" else target.is_dir()
+
+
+def test_verify_replaces_its_own_earlier_trace(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "t"
+    assert cli(capsys, ["verify", str(E3), "--out-dir", str(out)])[0] == 0
+    first = (out / "e3_no_energy.0.plan.trace.json").read_bytes()
+    assert cli(capsys, ["verify", str(E3), "--out-dir", str(out)])[0] == 0
+    assert (out / "e3_no_energy.0.plan.trace.json").read_bytes() == first

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import re
 import sys
 from collections import Counter
 from dataclasses import dataclass, replace
@@ -270,9 +271,12 @@ def verify(
     when standard output was closed.
     """
     _options(prop, agent)
+    if not out_dir.strip():
+        raise _usage("--out-dir: needs a directory, not an empty name")
     directory = cache_directory(cache, no_cache)
     err = output.stderr()
     inputs = [_load(err, i, path, prop, agent, plans) for i, path in enumerate(files)]
+    _refuse_foreign_files(files, inputs, Path(out_dir))
     workers = min(available_cpus(), MAX_JOBS) if jobs is None else jobs
     pool = _pool(workers, scheduler)
     with store.using(directory):  # the workers started inside inherit it
@@ -360,9 +364,9 @@ def _check_all(
             outcome = d.outcome
             if not isinstance(outcome, CheckFailure):
                 outcome = replace(outcome, seconds=d.seconds)  # the time a person waited
-            trace_name = f"{labels[job.file]}.{job.index}.{job.entry.spec.name}.trace.json"
             # the trace is written now, so Ctrl-C keeps every finished check's trace ...
-            checked[d.index] = _result(files[job.file], job, outcome, traces, trace_name)
+            name = trace_name(labels[job.file], job)
+            checked[d.index] = _result(files[job.file], job, outcome, traces, name)
             shown.finish(d.index)
             # ... but failures are said in job order, as the report lists them
             while told < len(checked) and (result := checked[told]) is not None:
@@ -447,6 +451,35 @@ def _say_failure(result: CheckResult) -> None:
         "the input files.",
         markup=False,
     )
+
+
+def trace_name(label: str, job: Job) -> str:
+    """The file name of ``job``'s trace, for the file labelled ``label``."""
+    return f"{label}.{job.index}.{job.entry.spec.name}.trace.json"
+
+
+_TRACE_START = re.compile(rb'\A\s*\{\s*"format"\s*:\s*"syncguard-trace/')
+
+
+def _refuse_foreign_files(files: list[str], inputs: list[_Input], out_dir: Path) -> None:
+    """Exit 2 before any work if a trace this run may write would replace a file that is not
+    a syncguard trace (a trace of an earlier run is replaced: that is what re-running is)."""
+    labels = file_labels(files)
+    for f in inputs:
+        for job in f.jobs:
+            target = out_dir / trace_name(labels[job.file], job)
+            try:
+                if not target.exists() and not target.is_symlink():
+                    continue
+                with target.open("rb") as handle:
+                    start = handle.read(256) if target.is_file() else b""
+            except OSError:
+                start = b""
+            if not _TRACE_START.match(start):
+                raise _usage(
+                    f"--out-dir: {target} exists and is not a syncguard trace; not replaced "
+                    "(move it, or choose another --out-dir)"
+                )
 
 
 def _write_trace(directory: Path, path: str, trace: Trace) -> None:
