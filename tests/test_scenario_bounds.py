@@ -526,3 +526,35 @@ def test_random_numbers_validate_or_are_located(
         name = outside[0]
         line, column = position(name, **values)
         assert f"FILE:{line}:{column}: {FIELDS[name]}: " in err, (name, values, err)
+
+
+def test_positions_to_plan_over_are_bounded(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """Nodes × (horizon + 1), summed over the agents: a big grid with a long horizon is refused
+    at the agent that passes the limit, before any planning; one just under it validates."""
+    from syncguard.scenario.schema import MAX_POSITION_STEPS
+
+    def scenario(width: int, horizon: int, agents: int) -> Path:
+        names = ", ".join(f'A{i}: {{kind: uav, start: "0,0"}}' for i in range(agents))
+        path = tmp_path / f"g{width}-{horizon}-{agents}.yaml"
+        path.write_text(
+            "format: syncguard/1\nname: big\n"
+            f"horizon: {horizon}\ngraph: {{grid: {{width: {width}, height: 100}}}}\n"
+            f"agents: {{{names}}}\ntasks: [{{id: t, at: ['1,0']}}]\n",
+            encoding="utf-8",
+        )
+        return path
+
+    # 1000 nodes × 1000 steps = 1,000,000 per agent
+    assert MAX_POSITION_STEPS == 2_000_000
+    assert run(["validate", str(scenario(10, 999, 2))]) == 0, capsys.readouterr().err
+    capsys.readouterr()
+    path = scenario(10, 999, 3)
+    assert run(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert (
+        f"{path}:5:" in err
+        and "agents.A2: 1000 nodes × (horizon 999 + 1) = 1000000 positions" in err
+    )
+    assert "3000000 with the agents before it, more than the limit of 2000000" in err

@@ -18,11 +18,18 @@ from syncguard.model.properties import (
     TAKES_NO_AGENT,
     UNIMPLEMENTED_QUANTIFIER,
 )
-from syncguard.scenario.schema import MAX_ENERGY_STEPS, MAX_GRID_NODES
+from syncguard.scenario.schema import MAX_ENERGY_STEPS, MAX_GRID_NODES, MAX_POSITION_STEPS
 from syncguard.scenario.suggest import Budget, Suggester
 from syncguard.scenario.yaml_nodes import LocatedDocument, Path, format_path
 
-__all__ = ["GRID_NAME", "MAX_ENERGY_STEPS", "MAX_GRID_NODES", "SemanticChecker", "is_int"]
+__all__ = [
+    "GRID_NAME",
+    "MAX_ENERGY_STEPS",
+    "MAX_GRID_NODES",
+    "MAX_POSITION_STEPS",
+    "SemanticChecker",
+    "is_int",
+]
 
 GRID_NAME = re.compile(r"(-?\d+),(-?\d+)")
 """A node name of the grid shorthand's form, ``"x,y"``."""
@@ -307,6 +314,31 @@ class SemanticChecker:
             if isinstance(energy, dict):
                 self.check_energy((*path, "energy"), name, energy)
         self._check_energy_steps(agents)
+        self._check_position_steps(agents)
+
+    def _check_position_steps(self, agents: dict[Any, Any]) -> None:
+        """The positions the planner unrolls, ``(nodes the agent may enter) × (horizon + 1)``
+        summed over the agents, are at most :data:`MAX_POSITION_STEPS`; reported once, at the
+        agent that passes the limit."""
+        if self.horizon is None:
+            return
+        steps = self.horizon + 1
+        total = 0
+        for name in agents:
+            allowed = self.agent_nodes.get(name) if isinstance(name, str) else None
+            if allowed is None:
+                continue
+            own = len(allowed) * steps
+            total += own
+            if total > MAX_POSITION_STEPS:
+                others = f", {total} with the agents before it" if total > own else ""
+                self.error(
+                    ("agents", name),
+                    f"{len(allowed)} nodes × (horizon {self.horizon} + 1) = {own} positions "
+                    f"to plan over{others}, more than the limit of {MAX_POSITION_STEPS} "
+                    "(lower the horizon, or restrict the agent with nodes: REGION)",
+                )
+                return
 
     def _check_energy_steps(self, agents: dict[Any, Any]) -> None:
         """The energy levels the planner unrolls, ``capacity × (horizon + 1)`` summed over the

@@ -51,6 +51,11 @@ energy losses of disturbances. The verifier tries every loss from 0 to the envel
 ``energy_loss`` for each agent, step and node within the radius (each a run to explore), so
 the loss bounds that work; capacities are bounded further by :data:`MAX_ENERGY_STEPS`."""
 
+MAX_POSITION_STEPS = 2_000_000
+"""Largest number of positions the planner unrolls before pruning: over the agents, the sum of
+``(nodes the agent may enter) × (horizon + 1)``. The 25×25, 60-agent, H=40 benchmark family has
+1.54 million and peaks at 2.8 GB; past this limit a planning call needs more memory than a
+laptop has, built before any time limit applies."""
 MAX_ENERGY_STEPS = 200_000
 """Largest number of energy levels the planner unrolls: over the agents with energy, the sum of
 ``capacity × (horizon + 1)``. The order encoding declares one Boolean per level and step (with
