@@ -283,6 +283,65 @@ def test_run_record_page(browser: Any, tmp_path: Path) -> None:
         p.close()
 
 
+HOSTILE = ROOT / "tests" / "data" / "hostile" / "html_names.yaml"
+
+
+def test_hostile_names_give_no_link_and_run_no_script(browser: Any, tmp_path: Path) -> None:
+    """The map, the plan versions and the viewer of a scenario whose names are HTML and
+    graphviz markup (``<a xlink:href="javascript:alert(1)">``, ``<img src=...>``), opened in
+    Chromium and every element clicked: no dialog, no navigation, no request but the file,
+    no link target anywhere, and the names shown as text."""
+    import shutil
+
+    if shutil.which("dot") is None:
+        pytest.skip("needs graphviz's dot")
+    traces = tmp_path / "traces"
+    assert run(["verify", str(HOSTILE), "--out-dir", str(traces)]) == 0
+    (trace,) = traces.glob("*.trace.json")
+    files = [tmp_path / "map.svg", tmp_path / "plans.svg", tmp_path / "view.html"]
+    assert run(["render", str(HOSTILE), "-o", str(files[0])]) == 0
+    for out in files[1:]:
+        assert run(["trace", "render", str(trace), "-o", str(out), "--scenario", str(HOSTILE)]) == 0
+    for path in files:
+        context = browser.new_context(viewport={"width": 1200, "height": 900})
+        page = context.new_page()
+        dialogs: list[str] = []
+        requests: list[str] = []
+        errors: list[str] = []
+        page.on("dialog", lambda d, seen=dialogs: (seen.append(d.message), d.dismiss()))
+        page.on("request", lambda r, seen=requests: seen.append(r.url))
+        page.on("pageerror", lambda e, seen=errors: seen.append(str(e)))
+        try:
+            page.goto(path.as_uri())
+            page.wait_for_load_state("load")
+            links = page.evaluate(
+                """() => Array.from(document.querySelectorAll('*')).flatMap(e =>
+                    Array.from(e.attributes).filter(a => /(^|:)href$|^src$|^on/i.test(a.name))
+                        .map(a => e.tagName + ' ' + a.name + '=' + a.value))"""
+            )
+            assert links == [], links
+            assert (
+                page.evaluate("() => document.querySelectorAll('img, image, iframe').length") == 0
+            )
+            count = page.evaluate("() => document.querySelectorAll('svg *, body *').length")
+            for i in range(min(count, 400)):  # click everything there is (the pages are small)
+                page.evaluate(
+                    "i => { const e = document.querySelectorAll('svg *, body *')[i];"
+                    " if (e) e.dispatchEvent(new MouseEvent('click', {bubbles: true})); }",
+                    i,
+                )
+            page.wait_for_timeout(200)
+            assert dialogs == [], dialogs
+            assert page.url.split("#")[0] == path.as_uri()  # no navigation (the viewer keeps
+            # its step and agent in the fragment)
+            assert [u for u in requests if u != path.as_uri()] == []
+            assert errors == []
+            text = page.evaluate("() => document.documentElement.textContent")
+            assert "<B>n2</B>" in text or "&lt;B&gt;n2&lt;/B&gt;" in text, path.name
+        finally:
+            context.close()
+
+
 if __name__ == "__main__":  # python tests/test_viewer_browser.py docs/viewer.png
     import os
     import tempfile
