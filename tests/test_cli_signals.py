@@ -105,6 +105,9 @@ def _workers(pgid: int) -> list[int]:
 def _env(**extra: str) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if not k.startswith("SYNCGUARD_")}
     env["PYTHONUNBUFFERED"] = "1"
+    # no persistent cache (tests/conftest.py): a plan cached by an earlier run would end the
+    # command before the signal, and the suite must not write into the user's cache
+    env["SYNCGUARD_NO_CACHE"] = "1"
     env.update(extra)
     return env
 

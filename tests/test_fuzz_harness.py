@@ -1357,7 +1357,9 @@ def test_a_bad_scheduler_address_exits_at_once(tmp_path: Path) -> None:
 # 4. Signals
 # =============================================================================================
 def _clean_env() -> dict[str, str]:
-    return {k: v for k, v in os.environ.items() if not k.startswith("SYNCGUARD_")}
+    env = {k: v for k, v in os.environ.items() if not k.startswith("SYNCGUARD_")}
+    env["SYNCGUARD_NO_CACHE"] = "1"  # no plan cached by an earlier run; no write to the user's
+    return env
 
 
 SIGNAL_TARGETS: dict[str, list[str]] = {
