@@ -11,7 +11,17 @@ from syncguard.executor.records import (
     Upload,
 )
 from syncguard.executor.serialize import run_data, step_data
-from syncguard.executor.sources import Source, fixed, random_level, run, run_with
+from syncguard.executor.sources import (
+    Source,
+    fixed,
+    random_disturbances,
+    random_level,
+    random_run_mission,
+    random_run_seed,
+    run,
+    run_random,
+    run_with,
+)
 
 __all__ = [
     "Abort",
@@ -28,9 +38,13 @@ __all__ = [
     "Upload",
     "Visit",
     "fixed",
+    "random_disturbances",
     "random_level",
+    "random_run_mission",
+    "random_run_seed",
     "run",
     "run_data",
+    "run_random",
     "run_with",
     "step_data",
     "task_time_of",

@@ -583,14 +583,33 @@ class Executor:
         out: dict[str, tuple[DisturbanceEvent, ...]] = {}
         if state.finished or env is None or len(state.events) >= env.max_events:
             return out
-        undisturbed = self._execute(state, ())
-        for i, agent in enumerate(m.agents):
-            if agent.name in undisturbed.lost or not env.covers(agent.name, k):
+        for name, intended in self.intended(state).items():
+            if not env.covers(name, k):
                 continue
-            options = envelope_events(m, agent.name, k, undisturbed.intended[i])
+            options = envelope_events(m, name, k, intended)
             if options:
-                out[agent.name] = options
+                out[name] = options
         return out
+
+    def intended(self, state: ExecState) -> dict[str, AgentState]:
+        """The agents a disturbance can hit at the next step, each with its intended next
+        state, in scenario order: every agent that is not lost and takes its planned step
+        (not stuck for want of the energy to move, not out of energy), with the state its
+        eigen plan and the undisturbed step give it. Empty once the run is over.
+
+        Raises
+        ------
+        TransitionError
+            An eigen plan asks for a move that is not a transition (as :meth:`step`).
+        """
+        if state.finished:
+            return {}
+        undisturbed = self._execute(state, ())
+        return {
+            agent.name: undisturbed.intended[i]
+            for i, agent in enumerate(self.mission.agents)
+            if agent.name not in undisturbed.lost
+        }
 
     def outcome(self, state: ExecState) -> Outcome:
         """Task time (first step by which every required site was satisfied) and aborts; a run

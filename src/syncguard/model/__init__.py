@@ -2,7 +2,13 @@
 plans, tasks, sync predicates, disturbances, reachability and recovery (Algorithm 2)."""
 
 from syncguard.model.agents import Agent, Energy, Recharge
-from syncguard.model.disturbance import DisturbanceEvent, Envelope
+from syncguard.model.disturbance import (
+    Distribution,
+    DisturbanceEvent,
+    Envelope,
+    RandomKind,
+    RandomModel,
+)
 from syncguard.model.envelope import check_event, disturbed_state, envelope_events
 from syncguard.model.exceptions import (
     BudgetExceeded,
@@ -52,6 +58,7 @@ __all__ = [
     "AgentState",
     "AtRegion",
     "BudgetExceeded",
+    "Distribution",
     "DisturbanceError",
     "DisturbanceEvent",
     "Energy",
@@ -69,6 +76,8 @@ __all__ = [
     "PlanResponse",
     "PlannerConfig",
     "Problem",
+    "RandomKind",
+    "RandomModel",
     "Recharge",
     "Recovery",
     "RenderError",

@@ -8,7 +8,7 @@ from types import MappingProxyType
 from typing import Literal
 
 from syncguard.model.agents import Agent
-from syncguard.model.disturbance import DisturbanceEvent, Envelope
+from syncguard.model.disturbance import DisturbanceEvent, Envelope, RandomModel
 from syncguard.model.exceptions import ModelError
 from syncguard.model.graph import Graph
 from syncguard.model.state import AgentState, JointState
@@ -57,6 +57,9 @@ class Mission:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     envelope: Envelope | None = None
     schedule: tuple[DisturbanceEvent, ...] = ()
+    random_model: RandomModel | None = None
+    """The random disturbance model (``disturbances.random``) for statistical estimation;
+    ``verify`` never reads it (it quantifies over :attr:`envelope`)."""
     _index: Mapping[str, int] = field(init=False, repr=False)
     _added: Mapping[str, int] = field(init=False, repr=False)
     _removed: Mapping[str, int] = field(init=False, repr=False)
@@ -85,6 +88,7 @@ class Mission:
                 ):
                     raise ModelError(f"sync of {name}: bad partner {clause.agent!r}")
         object.__setattr__(self, "sync", MappingProxyType(dict(self.sync)))
+        self._check_random_model()
         added: dict[str, int] = {}
         removed: dict[str, int] = {}
         sites: dict[str, TaskSite] = {}
@@ -104,6 +108,19 @@ class Mission:
         object.__setattr__(self, "_added", MappingProxyType(added))
         object.__setattr__(self, "_removed", MappingProxyType(removed))
         object.__setattr__(self, "_sites", MappingProxyType(sites))
+
+    def _check_random_model(self) -> None:
+        if self.random_model is None:
+            return
+        kinds = {a.kind for a in self.agents}
+        for entry in self.random_model.kinds:
+            if entry.kind not in kinds:
+                raise ModelError(f"random disturbances: no agent has kind {entry.kind!r}")
+            if entry.last > self.horizon:
+                raise ModelError(
+                    f"random disturbances of {entry.kind}: steps [{entry.first}, {entry.last}] "
+                    f"go past the horizon {self.horizon}"
+                )
 
     def _add_site(
         self, site: TaskSite, step: int, added: dict[str, int], sites: dict[str, TaskSite]

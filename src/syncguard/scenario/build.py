@@ -2,15 +2,33 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from syncguard.model.agents import Agent, Energy, Recharge
-from syncguard.model.disturbance import DisturbanceEvent, Envelope
+from syncguard.model.disturbance import (
+    Distribution,
+    DisturbanceEvent,
+    Envelope,
+    RandomKind,
+    RandomModel,
+)
+from syncguard.model.estimation import Question
 from syncguard.model.graph import Graph
 from syncguard.model.mission import Mission, PlannerConfig
 from syncguard.model.properties import PropertySpec
 from syncguard.model.sync import AtRegion, SyncClause, WithAgent
 from syncguard.model.tasks import TaskSite, TaskUpdate
-from syncguard.scenario.document import CheckEntry, Location
-from syncguard.scenario.schema import AgentSpec, GraphSpec, ScenarioSpec, TaskSpec
+from syncguard.scenario.document import CheckEntry, EstimateEntry, Location
+from syncguard.scenario.schema import (
+    AgentSpec,
+    GraphSpec,
+    LossDistributionSpec,
+    RadiusDistributionSpec,
+    RandomKindSpec,
+    ScenarioSpec,
+    TaskSpec,
+    ThresholdSpec,
+)
 from syncguard.scenario.yaml_nodes import LocatedDocument
 
 
@@ -64,6 +82,35 @@ def build_agent(name: str, spec: AgentSpec, graph: Graph) -> Agent:
 def _site(spec: TaskSpec) -> TaskSite:
     kinds = frozenset(spec.kinds) if spec.kinds is not None else None
     return TaskSite(spec.id, frozenset(spec.at), kinds)
+
+
+def build_distribution(spec: RadiusDistributionSpec | LossDistributionSpec) -> Distribution:
+    """The model distribution of a validated ``radius:`` or ``energy_loss:`` of a random
+    disturbance model. The whole-number form ``N`` arrives as ``uniform: [N, N]`` (the same
+    distribution) and is built as the fixed one."""
+    if spec.weights is not None:
+        return Distribution.weighted(spec.weights)
+    low, high = spec.uniform if spec.uniform is not None else (0, 0)
+    return Distribution.fixed(low) if low == high else Distribution.uniform(low, high)
+
+
+def build_random_model(spec: dict[str, RandomKindSpec], horizon: int) -> RandomModel:
+    """The model of a validated ``disturbances.random:`` section (defaults applied: the window
+    ``[1, horizon]``, radius 1, energy loss 0); kinds in file order, probabilities as given."""
+    kinds = []
+    for kind, entry in spec.items():
+        first, last = entry.steps if entry.steps is not None else (1, horizon)
+        kinds.append(
+            RandomKind(
+                kind=kind,
+                probability=float(entry.probability),
+                first=first,
+                last=last,
+                radius=build_distribution(entry.radius),
+                energy_loss=build_distribution(entry.energy_loss),
+            )
+        )
+    return RandomModel(tuple(kinds))
 
 
 def build_mission(spec: ScenarioSpec) -> Mission:
@@ -127,13 +174,17 @@ def build_mission(spec: ScenarioSpec) -> Mission:
         planner=planner,
         envelope=envelope,
         schedule=schedule,
+        random_model=None if d.random is None else build_random_model(d.random, spec.horizon),
     )
 
 
 def build_checks(spec: ScenarioSpec, doc: LocatedDocument) -> tuple[CheckEntry, ...]:
-    """The ``check:`` entries with their positions in the file."""
+    """The ``check:`` entries ``verify`` checks (all but ``property: estimate``) with their
+    positions in the file."""
     out = []
     for i, c in enumerate(spec.check):
+        if c.property == "estimate" or isinstance(c.expect, ThresholdSpec):
+            continue
         line, column = doc.value_position(("check", i))
         out.append(
             CheckEntry(
@@ -150,4 +201,37 @@ def build_checks(spec: ScenarioSpec, doc: LocatedDocument) -> tuple[CheckEntry, 
                 location=Location(line, column),
             )
         )
+    return tuple(out)
+
+
+def build_estimates(spec: ScenarioSpec, doc: LocatedDocument) -> tuple[EstimateEntry, ...]:
+    """The ``property: estimate`` entries as questions, with their positions in the file; a
+    field not given takes :class:`~syncguard.model.estimation.Question`'s default."""
+    out = []
+    for i, c in enumerate(spec.check):
+        if c.property != "estimate":
+            continue
+        given: dict[str, Any] = {
+            "runs": c.runs,
+            "width": c.width,
+            "confidence": c.confidence,
+            "method": c.interval,
+            "indifference": c.indifference,
+            "alpha": c.alpha,
+            "beta": c.beta,
+            "seed": c.seed,
+        }
+        if isinstance(c.expect, ThresholdSpec):
+            if c.expect.at_most is not None:
+                given.update(threshold=c.expect.at_most, direction="at_most")
+            else:
+                given.update(threshold=c.expect.at_least, direction="at_least")
+        question = Question(
+            event=c.of or "task",
+            agent=c.agent,
+            max_steps=c.max_steps,
+            **{k: v for k, v in given.items() if v is not None},
+        )
+        line, column = doc.value_position(("check", i))
+        out.append(EstimateEntry(question, i, Location(line, column)))
     return tuple(out)

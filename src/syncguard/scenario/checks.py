@@ -11,6 +11,7 @@ import re
 from dataclasses import dataclass
 from typing import Any, TypeGuard
 
+from syncguard.model.estimation import EVENTS_WITH_AGENT, Question, sprt_problems
 from syncguard.model.exceptions import Problem
 from syncguard.model.properties import (
     IMPLEMENTED_QUANTIFIERS,
@@ -37,9 +38,39 @@ GRID_NAME = re.compile(r"(-?\d+),(-?\d+)")
 _MISSING = object()
 
 
+ESTIMATE_ONLY = (
+    "of",
+    "runs",
+    "width",
+    "confidence",
+    "interval",
+    "indifference",
+    "alpha",
+    "beta",
+    "seed",
+)
+"""The fields of a ``property: estimate`` entry that no other property takes."""
+DEFAULT_INDIFFERENCE = Question.indifference
+DEFAULT_ERROR = Question.alpha
+
+
 def is_int(value: object) -> TypeGuard[int]:
     """Whether ``value`` is an integer and not a boolean."""
     return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _can_exceed_zero(value: Any) -> bool:
+    """Whether a (shape-valid) distribution, as written, can give a value above 0."""
+    if is_int(value):
+        return value > 0
+    if not isinstance(value, dict):
+        return False  # absent: the default, 0
+    uniform, weights = value.get("uniform"), value.get("weights")
+    if isinstance(uniform, list):
+        return any(is_int(v) and v > 0 for v in uniform[1:])
+    if isinstance(weights, list):
+        return any(w > 0 for w in weights[1:] if isinstance(w, int | float))
+    return False
 
 
 def _grid_order(width: int) -> Any:
@@ -92,6 +123,9 @@ class SemanticChecker:
         self.agent_set: set[str] = set()
         self.agent_nodes: dict[str, set[str] | None] = {}
         self.agent_energy: dict[str, bool] = {}
+        self.kinds: list[str] = []  # the agents' kinds, in scenario order, once each
+        self.kind_energy: dict[str, bool] = {}  # whether some agent of the kind may have energy
+        self.kinds_complete = False  # every agent's kind is known (so others are unknown)
         self.budget = Budget()
         self._suggesters: dict[str, Suggester] = {}
 
@@ -135,6 +169,8 @@ class SemanticChecker:
             found = Suggester(names, budget=self.budget)
         elif what == "region":
             found = Suggester(self.region_order, budget=self.budget)
+        elif what == "kind":
+            found = Suggester(self.kinds, budget=self.budget)
         else:
             found = Suggester(self.agent_names, budget=self.budget)
         self._suggesters[what] = found
@@ -289,10 +325,13 @@ class SemanticChecker:
             return
         self.agent_names = [k for k in agents if isinstance(k, str)]
         self.agent_set = set(self.agent_names)
+        self.kinds_complete = True
         for name, spec in agents.items():
             if not isinstance(name, str) or not isinstance(spec, dict):
+                self.kinds_complete = False
                 continue
             path: Path = ("agents", name)
+            self._note_kind(path, spec)
             allowed = self.node_names  # shared, never modified
             region = spec.get("nodes")
             if isinstance(region, str) and self.region_ref((*path, "nodes"), region):
@@ -315,6 +354,19 @@ class SemanticChecker:
                 self.check_energy((*path, "energy"), name, energy)
         self._check_energy_steps(agents)
         self._check_position_steps(agents)
+
+    def _note_kind(self, path: Path, spec: dict[Any, Any]) -> None:
+        """Record the agent's kind, and whether it may have energy (a broken ``energy`` counts
+        as energy: it is reported already, and no second problem should follow from it)."""
+        kind = spec.get("kind")
+        if not (isinstance(kind, str) and self.ok((*path, "kind"))):
+            self.kinds_complete = False
+            return
+        if kind not in self.kind_energy:
+            self.kinds.append(kind)
+            self.kind_energy[kind] = False
+        if spec.get("energy") is not None:
+            self.kind_energy[kind] = True
 
     def _check_position_steps(self, agents: dict[Any, Any]) -> None:
         """The positions the planner unrolls, ``(nodes the agent may enter) × (horizon + 1)``
@@ -497,6 +549,9 @@ class SemanticChecker:
             return
         env = dist.get("envelope")
         envelope = self._check_envelope(env) if isinstance(env, dict) else _Envelope()
+        random = dist.get("random")
+        if isinstance(random, dict):
+            self._check_random(random)
         schedule = dist.get("schedule")
         if not isinstance(schedule, list) or not schedule:
             return
@@ -530,7 +585,7 @@ class SemanticChecker:
         steps = env.get("steps")
         window: tuple[int, int] | None = None
         if isinstance(steps, list) and self.ok((*epath, "steps")) and len(steps) == 2:
-            window = self._envelope_window(steps)
+            window = self._window((*epath, "steps"), steps)
         most = env.get("energy_loss", 0)
         events = env.get("max_events", 1)
         return _Envelope(
@@ -550,9 +605,9 @@ class SemanticChecker:
             self.agent_ref(path, name)
             seen.add(name)
 
-    def _envelope_window(self, steps: list[Any]) -> tuple[int, int] | None:
-        """The envelope's ``[first, last]`` steps, if both are in range and in order."""
-        spath: Path = ("disturbances", "envelope", "steps")
+    def _window(self, spath: Path, steps: list[Any]) -> tuple[int, int] | None:
+        """The ``[first, last]`` steps at ``spath`` (the envelope's, or a random model's), if
+        both are in range and in order."""
         first, last = steps
         # all() stops at the first step out of range: one problem, not two
         in_range = all(
@@ -564,6 +619,64 @@ class SemanticChecker:
         elif in_range:
             return (first, last)
         return None
+
+    def _check_random(self, random: dict[Any, Any]) -> None:
+        """``disturbances.random``: known kinds, windows within the horizon, distributions in
+        one form each, with ``lo <= hi`` and positive weights, and energy losses only for kinds
+        with energy."""
+        for kind, entry in random.items():
+            if not isinstance(kind, str):
+                continue
+            path: Path = ("disturbances", "random", kind)
+            known = self._kind_ref(path, kind)
+            if not isinstance(entry, dict):
+                continue
+            steps = entry.get("steps")
+            if isinstance(steps, list) and self.ok((*path, "steps")) and len(steps) == 2:
+                self._window((*path, "steps"), steps)
+            for key in ("radius", "energy_loss"):
+                value = entry.get(key)
+                if isinstance(value, dict) and self.ok((*path, key)):
+                    self._check_distribution((*path, key), value)
+            loss = entry.get("energy_loss")
+            if (
+                known
+                and self.kinds_complete
+                and not self.kind_energy.get(kind, True)
+                and self.ok((*path, "energy_loss"))
+                and _can_exceed_zero(loss)
+            ):
+                self.error(
+                    (*path, "energy_loss"),
+                    f"energy_loss needs agents with energy: no agent of kind {kind!r} has energy",
+                )
+
+    def _kind_ref(self, path: Path, kind: str) -> bool:
+        """Report an unknown agent kind (at its key); return whether it is known (or cannot
+        be checked: some agent's kind is broken, and so reported)."""
+        if not self.kinds_complete or kind in self.kind_energy:
+            return True
+        shown = ", ".join(self.kinds[:20]) + (
+            f", ... ({len(self.kinds)} in all)" if len(self.kinds) > 20 else ""
+        )
+        hint = self.suggester("kind").did_you_mean(kind) or f" (the agents' kinds: {shown})"
+        self.error(path, f"unknown kind {kind!r}: no agent has it{hint}", at_key=True)
+        return False
+
+    def _check_distribution(self, path: Path, value: dict[Any, Any]) -> None:
+        """A distribution's mapping form: exactly one of ``uniform`` and ``weights``;
+        ``lo <= hi``; weights with a positive sum (each weight is >= 0 and finite by shape)."""
+        uniform, weights = value.get("uniform"), value.get("weights")
+        if uniform is not None and weights is not None:
+            self.error((*path, "weights"), "give either uniform or weights, not both", at_key=True)
+        elif uniform is None and weights is None:
+            self.error(path, "needs uniform: [lo, hi] or weights: [w0, w1, ...]", at_key=True)
+        elif isinstance(uniform, list) and len(uniform) == 2:
+            lo, hi = uniform
+            if is_int(lo) and is_int(hi) and lo > hi:
+                self.error((*path, "uniform"), f"lo {lo} is above hi {hi} (write [lo, hi])")
+        elif isinstance(weights, list) and weights and all(w == 0 for w in weights):
+            self.error((*path, "weights"), "the weights are all 0 (at least one must be > 0)")
 
     def _check_event(
         self, i: int, event: dict[Any, Any], envelope: _Envelope, seen: set[tuple[str, int]]
@@ -618,6 +731,69 @@ class SemanticChecker:
         if loss == 0 and to is None and self.ok(path):
             self.error(path, "the event changes nothing: give to: NODE or energy_loss")
 
+    def _check_estimate_entry(self, path: Path, entry: dict[Any, Any]) -> None:
+        """A ``property: estimate`` entry (docs/estimate.md): a random model to draw from, an
+        agent exactly where the event needs one, no field of ``verify``'s properties, and an
+        ``expect`` that is one threshold the SPRT can decide."""
+        dist = self.get(("disturbances",))
+        if not (isinstance(dist, dict) and dist.get("random") is not None):
+            self.error(
+                (*path, "property"),
+                "property estimate needs a random disturbance model (disturbances.random:)",
+            )
+        of = entry.get("of", "task")
+        agent = entry.get("agent")
+        if isinstance(of, str) and self.ok((*path, "of")):
+            if of in EVENTS_WITH_AGENT and agent is None:
+                self.error(path, f"estimate of {of} needs agent: NAME")
+            if of in ("task", "conditions") and agent is not None:
+                self.error((*path, "agent"), f"estimate of {of} takes no agent", at_key=True)
+            if of != "recoverable" and entry.get("max_steps") is not None:
+                self.error(
+                    (*path, "max_steps"),
+                    "max_steps only applies to an estimate of recoverable",
+                    at_key=True,
+                )
+        for key, default in (("from", 0), ("assume", None), ("until_sync", False)):
+            if entry.get(key, default) != default:
+                self.error((*path, key), f"{key} does not apply to property: estimate", at_key=True)
+        if entry.get("plans") is not None:
+            self.error(
+                (*path, "plans"),
+                "plans does not apply to property: estimate (its runs use the own planner)",
+                at_key=True,
+            )
+        expect = entry.get("expect")
+        if expect is None or not self.ok((*path, "expect")):
+            return
+        if not isinstance(expect, dict):
+            self.error(
+                (*path, "expect"),
+                "an estimate expects {at_least: p} or {at_most: p}, not a verdict",
+            )
+            return
+        given = [k for k in ("at_least", "at_most") if expect.get(k) is not None]
+        if len(given) != 1:
+            self.error((*path, "expect"), "give at_least: p or at_most: p (one of them)")
+            return
+        if entry.get("width") is not None:
+            self.error(
+                (*path, "width"),
+                f"width and expect {given[0]} exclude each other (a threshold is decided by "
+                "the SPRT, a width asks for an interval)",
+                at_key=True,
+            )
+        if not all(self.ok((*path, k)) for k in ("indifference", "alpha", "beta")):
+            return
+        # the region around θ lies inside (0, 1) iff the one around 1 − θ does (at_most)
+        for message in sprt_problems(
+            float(expect[given[0]]),
+            entry.get("indifference", DEFAULT_INDIFFERENCE),
+            entry.get("alpha", DEFAULT_ERROR),
+            entry.get("beta", DEFAULT_ERROR),
+        ):
+            self.error((*path, "expect"), message)
+
     def check_checks(self) -> None:
         checks = self.get(("check",))
         if not isinstance(checks, list):
@@ -632,6 +808,20 @@ class SemanticChecker:
                 self.agent_ref((*path, "agent"), agent)
             if not isinstance(prop, str) or not self.ok((*path, "property")):
                 continue
+            if prop == "estimate":
+                self._check_estimate_entry(path, entry)
+                continue
+            for key in ESTIMATE_ONLY:
+                if entry.get(key) is not None:
+                    self.error(
+                        (*path, key), f"{key} only applies to property: estimate", at_key=True
+                    )
+            if isinstance(entry.get("expect"), dict):
+                self.error(
+                    (*path, "expect"),
+                    "expect {at_least: p} or {at_most: p} only applies to property: estimate; "
+                    f"property {prop} expects a verdict",
+                )
             if prop in NEEDS_AGENT and agent is None:
                 self.error(path, f"property {prop} needs agent: NAME")
             if prop in TAKES_NO_AGENT and agent is not None:

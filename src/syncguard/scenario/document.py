@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from syncguard.model.estimation import Question
 from syncguard.model.mission import Mission
 from syncguard.model.properties import PropertySpec, Status
 
@@ -27,6 +28,17 @@ class CheckEntry:
 
 
 @dataclass(frozen=True)
+class EstimateEntry:
+    """One ``property: estimate`` entry of a scenario's ``check:`` list (``syncguard
+    estimate``; docs/estimate.md): the question (its ``expect: {at_least: p}`` is the
+    question's threshold), its position in the list, and where it is in the file."""
+
+    question: Question
+    index: int
+    location: Location = Location()
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A loaded, validated scenario file.
 
@@ -35,13 +47,16 @@ class Scenario:
     mission
         The model mission.
     checks
-        The ``check:`` entries in file order.
+        The ``check:`` entries ``syncguard verify`` checks, in file order (every entry but
+        the ``property: estimate`` ones).
     path
         The file name as given.
     sha256
         Hex SHA-256 of the file's bytes.
     text
         The file's text.
+    estimates
+        The ``property: estimate`` entries, in file order.
     """
 
     mission: Mission
@@ -49,3 +64,4 @@ class Scenario:
     path: str
     sha256: str
     text: str
+    estimates: tuple[EstimateEntry, ...] = ()

@@ -11,9 +11,11 @@ from pydantic import BaseModel
 from pydantic_core import ErrorDetails
 
 from syncguard.model.exceptions import Problem
-from syncguard.scenario.schema import NAME_PATTERN
+from syncguard.scenario.schema import EXPECT_TAGS, NAME_PATTERN
 from syncguard.scenario.suggest import nearest
 from syncguard.scenario.yaml_nodes import LocatedDocument, Path, format_path
+
+_EXPECT_FORMS = {(tag,) for tag in EXPECT_TAGS}
 
 
 def describe(value: Any) -> str:
@@ -203,6 +205,8 @@ def pydantic_problems(
         loc = tuple(error["loc"])
         on_key = bool(loc) and loc[-1] == "[key]"
         path: Path = tuple(e for e in loc if e != "[key]")
+        if path[:1] == ("check",) and path[2:3] == ("expect",) and path[3:4] in _EXPECT_FORMS:
+            path = path[:3] + path[4:]  # the tag of expect's form is no place in the file
         bad.add(path)
         if error["type"] == "extra_forbidden" or on_key:
             line, col = doc.key_position(path)

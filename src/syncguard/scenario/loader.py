@@ -14,7 +14,7 @@ import stat
 from pydantic import ValidationError
 
 from syncguard.model.exceptions import ModelError, Problem, ScenarioError
-from syncguard.scenario.build import build_checks, build_mission
+from syncguard.scenario.build import build_checks, build_estimates, build_mission
 from syncguard.scenario.checks import SemanticChecker
 from syncguard.scenario.document import Scenario
 from syncguard.scenario.errors import describe, pydantic_problems
@@ -150,6 +150,7 @@ def _parse(text: str, filename: str, sha256: str) -> Scenario:
         path=filename,
         sha256=sha256,
         text=text,
+        estimates=build_estimates(spec, doc),
     )
 
 

@@ -9,11 +9,13 @@ messages. The JSON Schema shipped with the package is generated from these model
 from __future__ import annotations
 
 import math
+import sys
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag
 from pydantic_core import PydanticCustomError, PydanticKnownError
 
+from syncguard.model.estimation import MAX_RUNS, EstimateEvent, IntervalMethod
 from syncguard.model.properties import PropertyName, Quantifier, Status
 
 FORMAT = "syncguard/1"
@@ -84,6 +86,9 @@ MAX_REPLAN_EVERY = MAX_HORIZON + 1
 MAX_RECOVERY_STEPS = MAX_HORIZON
 """Largest recoverability bound ``max_steps``: a recovery takes fewer steps than the horizon, so
 a larger bound would mean the same."""
+
+MAX_WEIGHTS = 1000
+"""Most ``weights`` of a random disturbance distribution (values 0..999)."""
 
 EnergyAmount = Annotated[int, Field(ge=0, le=MAX_ENERGY)]
 
@@ -289,19 +294,205 @@ class EventSpec(_Strict):
     )
 
 
+def _check_number(low: float, high: float | None) -> Any:
+    """A before-validator refusing a non-finite number, or an integer outside ``low..high``
+    (before pydantic turns an integer too big for a float into a type error); anything that
+    is not a number is left to pydantic."""
+    top = sys.float_info.max if high is None else high
+
+    def check(value: Any) -> Any:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            return value
+        if isinstance(value, float) and not math.isfinite(value):
+            raise PydanticCustomError(
+                "finite_number",
+                "must be a finite number, not {shown}",
+                {"shown": _yaml_float(value)},
+            )
+        if value > top:
+            raise PydanticKnownError("less_than_equal", {"le": top})
+        if value < low:
+            raise PydanticKnownError("greater_than_equal", {"ge": low})
+        return value
+
+    return check
+
+
+Probability = Annotated[float, Field(ge=0, le=1), BeforeValidator(_check_number(0, 1))]
+Weight = Annotated[float, Field(ge=0), BeforeValidator(_check_number(0, None))]
+
+
+def _whole_number_form(most: int) -> Any:
+    """A before-validator for a distribution field: a whole number ``N`` (the fixed form) is
+    checked against ``0..most`` and read as ``{uniform: [N, N]}``, the same distribution; a
+    mapping goes to the model; anything else is refused with the three forms named."""
+
+    def check(value: Any) -> Any:
+        if isinstance(value, dict):
+            return value
+        if isinstance(value, int) and not isinstance(value, bool):
+            if value > most:
+                raise PydanticKnownError("less_than_equal", {"le": most})
+            if value < 0:
+                raise PydanticKnownError("greater_than_equal", {"ge": 0})
+            return {"uniform": [value, value]}
+        raise PydanticCustomError(
+            "distribution_type",
+            "must be a whole number N, {uniform: [lo, hi]} or {weights: [w0, w1, ...]}, "
+            "not {shown}",
+            {"shown": _shown(value)},
+        )
+
+    return check
+
+
+def _shown(value: Any) -> str:
+    """A value as :func:`syncguard.scenario.errors.describe` words it (which imports this
+    module, so cannot be imported here)."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return f"a boolean ({str(value).lower()})"
+    if isinstance(value, float):
+        return f"a number ({_yaml_float(value) if not math.isfinite(value) else value})"
+    if isinstance(value, str):
+        shown = value if len(value) <= 40 else value[:37] + "..."
+        return f"a string ({shown!r})"
+    if isinstance(value, list):
+        return "a list"
+    return type(value).__name__  # pragma: no cover
+
+
+def _with_whole_number(most: int) -> Any:
+    """The JSON Schema of a distribution field: the whole-number form, or the mapping."""
+
+    def extra(schema: dict[str, Any]) -> None:
+        ref = schema.pop("$ref")
+        schema["anyOf"] = [{"type": "integer", "minimum": 0, "maximum": most}, {"$ref": ref}]
+
+    return extra
+
+
+class RadiusDistributionSpec(_Strict):
+    """A distribution of radii (hops) in mapping form: exactly one of ``uniform`` or
+    ``weights``. (The third form, a whole number, is written without a mapping.)"""
+
+    model_config = ConfigDict(
+        json_schema_extra={"oneOf": [{"required": ["uniform"]}, {"required": ["weights"]}]}
+    )
+
+    uniform: (
+        Annotated[
+            list[Annotated[int, Field(ge=0, le=MAX_RADIUS)]], Field(min_length=2, max_length=2)
+        ]
+        | None
+    ) = Field(
+        None,
+        description=f"[lo, hi]: each of lo..hi equally likely; 0 <= lo <= hi <= {MAX_RADIUS}.",
+    )
+    weights: Annotated[list[Weight], Field(min_length=1, max_length=MAX_WEIGHTS)] | None = Field(
+        None,
+        description="[w0, w1, ...]: value i with probability w_i / sum; finite weights >= 0 "
+        f"with a positive sum, at most {MAX_WEIGHTS}.",
+    )
+
+
+class LossDistributionSpec(_Strict):
+    """A distribution of energy losses (quanta) in mapping form: exactly one of ``uniform`` or
+    ``weights``. (The third form, a whole number, is written without a mapping.)"""
+
+    model_config = ConfigDict(
+        json_schema_extra={"oneOf": [{"required": ["uniform"]}, {"required": ["weights"]}]}
+    )
+
+    uniform: Annotated[list[EnergyAmount], Field(min_length=2, max_length=2)] | None = Field(
+        None,
+        description=f"[lo, hi]: each of lo..hi equally likely; 0 <= lo <= hi <= {MAX_ENERGY}.",
+    )
+    weights: Annotated[list[Weight], Field(min_length=1, max_length=MAX_WEIGHTS)] | None = Field(
+        None,
+        description="[w0, w1, ...]: value i with probability w_i / sum; finite weights >= 0 "
+        f"with a positive sum, at most {MAX_WEIGHTS}.",
+    )
+
+
+RadiusDistribution = Annotated[
+    RadiusDistributionSpec, BeforeValidator(_whole_number_form(MAX_RADIUS))
+]
+LossDistribution = Annotated[LossDistributionSpec, BeforeValidator(_whole_number_form(MAX_ENERGY))]
+
+
+class RandomKindSpec(_Strict):
+    """Random disturbances of every agent of one kind (the key in ``disturbances.random``)."""
+
+    probability: Probability = Field(
+        description="Chance of an event per agent and step, a finite number in [0, 1]."
+    )
+    steps: Annotated[list[int], Field(min_length=2, max_length=2)] | None = Field(
+        None,
+        description="[first, last]: the step window, 1 <= first <= last <= horizon; "
+        "default [1, horizon].",
+    )
+    radius: RadiusDistribution = Field(
+        1,  # the whole-number form, validated (validate_default)
+        validate_default=True,
+        description=f"Hops from the intended node: N (0..{MAX_RADIUS}), {{uniform: [lo, hi]}} "
+        "or {weights: [w0, w1, ...]}; default 1.",
+        json_schema_extra=_with_whole_number(MAX_RADIUS),
+    )
+    energy_loss: LossDistribution = Field(
+        0,  # the whole-number form, validated (validate_default)
+        validate_default=True,
+        description=f"Energy lost (quanta): N (0..{MAX_ENERGY}), {{uniform: [lo, hi]}} or "
+        "{weights: [w0, w1, ...]}; default 0.",
+        json_schema_extra=_with_whole_number(MAX_ENERGY),
+    )
+
+
 class DisturbancesSpec(_Strict):
-    """The disturbance envelope and an optional concrete schedule inside it."""
+    """The disturbance envelope, an optional concrete schedule inside it, and an optional
+    random disturbance model."""
 
     envelope: EnvelopeSpec | None = Field(None, description="Absent: no disturbances.")
     schedule: list[EventSpec] = Field(
         default_factory=list, description="Concrete events; requires an envelope."
     )
+    random: Annotated[dict[Name, RandomKindSpec], Field(min_length=1)] | None = Field(
+        None,
+        description="Agent kind -> random disturbances of its agents, for statistical "
+        "estimation (not `verify`); needs no envelope and is not bounded by it.",
+    )
+
+
+OpenUnit = Annotated[float, Field(gt=0, lt=1), BeforeValidator(_check_number(0, 1))]
+
+
+class ThresholdSpec(_Strict):
+    """What an estimate entry expects: ``{at_least: p}`` or ``{at_most: p}`` (one of them)."""
+
+    at_least: OpenUnit | None = Field(None, description="Expect P(event) >= p (SPRT).")
+    at_most: OpenUnit | None = Field(None, description="Expect P(event) <= p (SPRT).")
+
+
+EXPECT_TAGS = ("verdict", "threshold")
+"""The tags of :data:`Expect`'s two forms; pydantic puts the one it tried into an error's
+location, and :func:`syncguard.scenario.errors.pydantic_problems` takes it out again."""
+
+Expect = Annotated[
+    Annotated[Status, Tag("verdict")] | Annotated[ThresholdSpec, Tag("threshold")],
+    # a mapping is a threshold, anything else a verdict: one form's errors, never both
+    Discriminator(lambda v: "threshold" if isinstance(v, dict | ThresholdSpec) else "verdict"),
+]
 
 
 class CheckEntrySpec(_Strict):
-    """A property to verify and, optionally, the verdict CI expects."""
+    """A property to verify (``syncguard verify``), or a probability to estimate under the
+    random disturbance model (``property: estimate``, ``syncguard estimate``), and optionally
+    what CI expects."""
 
-    property: PropertyName = Field(description="Which property of docs/design.md §5.")
+    property: PropertyName | Literal["estimate"] = Field(
+        description="Which property of docs/design.md §5, or estimate (docs/estimate.md)."
+    )
     agent: Name | None = Field(
         None,
         description="The agent (required for sync and satisfaction; optional for "
@@ -327,7 +518,42 @@ class CheckEntrySpec(_Strict):
         "every-optimal (every optimal plan at every planning call and every shortest recovery "
         "path), every-admissible (every plan meeting the planning problem; not available yet).",
     )
-    expect: Status | None = Field(None, description="Expected verdict (exit 1 if it differs).")
+    expect: Expect | None = Field(
+        None,
+        description="Expected verdict (exit 1 if it differs); for estimate, {at_least: p} or "
+        "{at_most: p}, decided by the SPRT.",
+    )
+    of: EstimateEvent | None = Field(
+        None,
+        description="estimate: the event (task, sync, satisfaction, recoverable, conditions); "
+        "default task.",
+    )
+    runs: Annotated[int, Field(ge=1, le=MAX_RUNS)] | None = Field(
+        None,
+        description="estimate: runs (fixed), or the most runs of a sequential rule; "
+        f"1..{MAX_RUNS}.",
+    )
+    width: OpenUnit | None = Field(
+        None, description="estimate: stop when the interval is at most this wide."
+    )
+    confidence: OpenUnit | None = Field(
+        None, description="estimate: the interval's confidence, 0 < c < 1; default 0.95."
+    )
+    interval: IntervalMethod | None = Field(
+        None, description="estimate: clopper-pearson (default) or wilson."
+    )
+    indifference: OpenUnit | None = Field(
+        None, description="estimate: the SPRT's indifference half-width; default 0.05."
+    )
+    alpha: OpenUnit | None = Field(
+        None, description="estimate: the SPRT's bound on deciding below wrongly; default 0.05."
+    )
+    beta: OpenUnit | None = Field(
+        None, description="estimate: the SPRT's bound on deciding at_least wrongly; default 0.05."
+    )
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)] | None = Field(
+        None, description=f"estimate: the base seed, 0..{MAX_SEED}; default 0."
+    )
 
 
 class ScenarioSpec(_Strict):
