@@ -27,6 +27,7 @@ OPTIONS: dict[tuple[str, ...], set[str]] = {
     ("trace", "render"): {"-o", "--out", "--scenario"},
     ("render",): {"-o", "--out"},
     ("sweep",): {"--levels", "--seeds", "--first-seed", "--jobs", "--csv", "--png"},
+    ("estimate",): {"--of", "--agent", "--runs", "--width", "--at-least", "--seed", "--csv"},
     ("schema",): set(),
     ("cache",): set(),
     ("cache", "info"): {"--cache"},
@@ -119,6 +120,7 @@ def test_the_command_list_has_one_line_per_command(
         "trace",
         "render",
         "sweep",
+        "estimate",
         "schema",
         "cache",
     ]

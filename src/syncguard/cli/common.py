@@ -144,6 +144,26 @@ def seconds_option(option: str) -> Callable[[str], float]:
     return parse
 
 
+def fraction_option(option: str, *, closed: bool = False) -> Callable[[str], float]:
+    """The parser of a probability option (``--at-least``, ``--confidence``): a number strictly
+    between 0 and 1 (from 0 to 1 with ``closed``); ``nan`` and the like are refused (exit 2)."""
+
+    def parse(text: str) -> float:
+        given = str(text).strip()
+        shown = shown_value(given)
+        between = "from 0 to 1" if closed else "strictly between 0 and 1"
+        try:
+            value = float(given)
+        except ValueError:
+            raise OptionValueError(f"{option}: must be a number {between}, not {shown!r}") from None
+        inside = 0.0 <= value <= 1.0 if closed else 0.0 < value < 1.0  # nan is neither
+        if not inside:
+            raise OptionValueError(f"{option}: must be a number {between}, not {shown}")
+        return value
+
+    return parse
+
+
 _WHOLE = re.compile(r"[+-]?[0-9]+")
 
 MAX_DIGITS = 18

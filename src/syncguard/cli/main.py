@@ -19,6 +19,7 @@ from typer.exceptions import TyperException
 from syncguard import __version__
 from syncguard.cli import (
     cache_cmd,
+    estimate_cmd,
     helptext,
     output,
     plan_cmd,
@@ -43,6 +44,7 @@ COMMANDS: tuple[Callable[[typer.Typer], None], ...] = (
     trace_cmd.register,
     render_cmd.register,
     sweep_cmd.register,
+    estimate_cmd.register,
     schema_cmd.register,
     cache_cmd.register,
 )

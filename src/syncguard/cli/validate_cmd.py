@@ -47,9 +47,11 @@ def validate(
             continue
         if not quiet:
             mission = scenario.mission
+            estimates = len(scenario.estimates)
+            more = f", {estimates} estimate(s)" if estimates else ""
             out.print(
                 f"{name}: ok ({mission.name}: {len(mission.agents)} agent(s), "
-                f"horizon {mission.horizon}, {len(scenario.checks)} check(s))",
+                f"horizon {mission.horizon}, {len(scenario.checks)} check(s){more})",
                 markup=False,
             )
     raise typer.Exit(BAD_INPUT if invalid else OK)

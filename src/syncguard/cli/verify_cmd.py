@@ -39,6 +39,7 @@ from syncguard.verifier.report import (
     sarif_report,
 )
 from syncguard.verifier.trace import Trace
+from syncguard.views.printable import printable
 from syncguard.views.progress import ProgressBar, progress_bar
 from syncguard.views.verify_text import text_report
 
@@ -129,6 +130,11 @@ def _jobs(
         return [Job(index, 0, CheckEntry(spec))], []
     if not sc.checks:
         message = "no check: entries to verify (add some, or give --property)"
+        if sc.estimates:
+            message = (
+                f"no check: entries to verify, only property: estimate ones ({len(sc.estimates)}), "
+                "which `syncguard estimate` runs (add others, or give --property)"
+            )
         return [], [Problem(path, 0, 0, "check", message)]
     entries = list(sc.checks)
     if plans is not None:  # every entry under the quantifier given (its expect unchanged)
@@ -322,6 +328,15 @@ def _load(
         jobs, problems = _jobs(index, path, scenario, prop, agent, plans)
     for problem in problems:
         err.print(output.problem_line(problem))
+    if jobs and prop is None and scenario is not None and scenario.estimates:
+        # the file's estimate entries are not verified here: say so, lest CI think them gated
+        err.print(
+            f"{printable(path)}: note: {len(scenario.estimates)} property: estimate entr"
+            f"{'y is' if len(scenario.estimates) == 1 else 'ies are'} left to "
+            "`syncguard estimate`",
+            markup=False,
+            highlight=False,
+        )
     return _Input(scenario, problems, jobs)
 
 

@@ -19,29 +19,17 @@ one killed with SIGKILL.
 
 from __future__ import annotations
 
-import contextlib
-import multiprocessing as mp
-import os
-import time
 import weakref
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from multiprocessing.connection import Connection, wait
-from multiprocessing.process import BaseProcess
 
 from syncguard.executor import random_level, run_with
 from syncguard.model import Mission
 from syncguard.model.properties import PropertySpec
 from syncguard.planner.cache import CachingPlanner
 from syncguard.scenario import load_scenario
-from syncguard.verifier.processes import (
-    dies_with_parent_thread,
-    portable,
-    raise_if_terminated,
-    sigint_ignored_by_children,
-    worker_started,
-)
 from syncguard.verifier.properties import judge
+from syncguard.verifier.runpool import RunPool
 
 COLUMNS = ("seed", "level", "task_time", "aborted", "conditions_held", "disturbances", "recoveries")
 
@@ -137,136 +125,11 @@ def sweep(
             if on_row is not None:
                 on_row(row)
         return rows
-    return _Pool(path, min(jobs, len(grid))).run(grid, on_row)
 
+    def got(_index: int, row: SweepRow) -> bool:
+        if on_row is not None:
+            on_row(row)
+        return False
 
-_STOP_SECONDS = 2.0
-"""How long idle workers are given to exit by themselves once the sweep is done."""
-
-
-def _sweep_worker(
-    conn: Connection, path: str, parent: int, pdeathsig: bool
-) -> None:  # pragma: no cover - a child process
-    """A worker: load the scenario, then run each ``(index, level, seed)`` it is sent and send
-    back ``("row", index, row)``, ``("interrupted", index)`` or ``("error", index, exc)``;
-    ``None`` (or a closed pipe) ends it. It ignores SIGINT and SIGTERM (the parent handles
-    both and kills its workers) and dies with its parent."""
-    worker_started(parent, pdeathsig=pdeathsig)
-    try:
-        _init_worker(path)
-    except BaseException as exc:
-        conn.send(("error", -1, portable(exc)))
-        return
-    while True:
-        try:
-            job = conn.recv()
-        except (EOFError, OSError):
-            return
-        if job is None:
-            return
-        index, level, seed = job
-        try:
-            message: tuple[object, ...] = ("row", index, _work((level, seed)))
-        except KeyboardInterrupt:  # z3 took a SIGINT meant for the parent
-            message = ("interrupted", index)
-        except BaseException as exc:
-            message = ("error", index, portable(exc))
-        try:
-            conn.send(message)
-        except (EOFError, OSError):  # the parent is gone
-            return
-
-
-class _Pool:
-    """``jobs`` worker processes (spawn context) that run the grid's jobs in order, handed to
-    whichever worker is free; any exception in the parent (``KeyboardInterrupt`` above all, or
-    one raised by ``on_row``) kills every worker before it propagates."""
-
-    def __init__(self, path: str, jobs: int) -> None:
-        self._path = path
-        self._jobs = jobs
-        self._workers: list[tuple[BaseProcess, Connection]] = []
-
-    def run(
-        self, grid: list[tuple[float, int]], on_row: Callable[[SweepRow], None] | None
-    ) -> list[SweepRow]:
-        try:
-            rows = self._run(grid, on_row)
-        except BaseException:
-            self._kill()
-            raise
-        self._close()
-        return rows
-
-    def _start(self) -> None:
-        ctx = mp.get_context("spawn")
-        with sigint_ignored_by_children():
-            for _ in range(self._jobs):
-                here, there = ctx.Pipe()
-                args = (there, self._path, os.getpid(), dies_with_parent_thread())
-                proc = ctx.Process(target=_sweep_worker, args=args, daemon=True)
-                self._workers.append((proc, here))  # before the start: killed if it fails
-                proc.start()
-                there.close()
-
-    def _run(
-        self, grid: list[tuple[float, int]], on_row: Callable[[SweepRow], None] | None
-    ) -> list[SweepRow]:
-        self._start()
-        rows: list[SweepRow | None] = [None] * len(grid)
-        todo = iter(enumerate(grid))
-        procs = {conn: proc for proc, conn in self._workers}
-        busy: set[Connection] = set()
-
-        def hand(conn: Connection) -> None:
-            job = next(todo, None)
-            if job is None:
-                with contextlib.suppress(OSError):
-                    conn.send(None)  # nothing left: exit
-                return
-            index, (level, seed) = job
-            conn.send((index, level, seed))
-            busy.add(conn)
-
-        for conn in procs:
-            hand(conn)
-        while busy:
-            for ready in wait(list(busy)):
-                assert isinstance(ready, Connection)
-                busy.discard(ready)
-                try:
-                    message = ready.recv()
-                except (EOFError, OSError):
-                    proc = procs[ready]
-                    proc.join(1.0)
-                    raise_if_terminated()  # killed by the SIGTERM that stops this process
-                    raise RuntimeError(f"a sweep worker died (exit code {proc.exitcode})") from None
-                kind, index = message[0], message[1]
-                if kind == "interrupted":
-                    raise KeyboardInterrupt
-                if kind == "error":
-                    raise message[2]
-                rows[index] = message[2]
-                if on_row is not None:
-                    on_row(message[2])
-                hand(ready)
-        assert all(row is not None for row in rows)
-        return [row for row in rows if row is not None]
-
-    def _close(self) -> None:
-        """Wait a moment for the workers (each was told to exit), then kill what is left."""
-        until = time.monotonic() + _STOP_SECONDS
-        for proc, _ in self._workers:
-            proc.join(max(0.0, until - time.monotonic()))
-        self._kill()
-
-    def _kill(self) -> None:
-        """Kill every worker at once (all signals first, then the joins)."""
-        workers, self._workers = self._workers, []
-        for proc, _ in workers:
-            if proc.pid is not None and proc.is_alive():
-                proc.kill()
-        for proc, conn in workers:
-            if proc.pid is not None:
-                proc.join(2.0)
-            conn.close()
+    rows_by_index = RunPool(path, min(jobs, len(grid)), _init_worker, _work).run(grid, got)
+    return [rows_by_index[i] for i in range(len(grid))]
