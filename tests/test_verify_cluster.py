@@ -153,6 +153,41 @@ def test_the_env_var_names_the_scheduler(scheduler: str, tmp_path: Path) -> None
     assert dead.returncode == 2 and "tcp://127.0.0.1:9" in dead.stderr
 
 
+def _estimate(*args: str, **env: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "syncguard", "estimate", *args],
+        capture_output=True,
+        text=True,
+        env=dict(_env(), **env),
+        check=False,
+        timeout=600,
+    )
+
+
+def test_estimate_on_a_cluster_gives_the_bytes_of_local_workers(
+    scheduler: str, tmp_path: Path
+) -> None:
+    """``estimate --scheduler``: the runs go to the cluster's two workers (each task carries
+    the scenario's text), and reading the runs in index order makes the estimate, the SPRT's
+    decision and the CSV the same as with one local process."""
+    gust = str(ROOT / "tests" / "data" / "estimate" / "gust_once.yaml")
+    args = [gust, "--at-least", "0.6", "--format", "json"]
+    local = _estimate(*args, "--jobs", "1", "--csv", str(tmp_path / "local.csv"))
+    remote = _estimate(*args, "--scheduler", scheduler, "--csv", str(tmp_path / "remote.csv"))
+    assert local.returncode == remote.returncode == 0, local.stderr + remote.stderr
+    assert remote.stdout == local.stdout
+    assert (tmp_path / "remote.csv").read_bytes() == (tmp_path / "local.csv").read_bytes()
+    (e,) = json.loads(remote.stdout)["estimates"]
+    assert e["status"] == "holds" and e["stopped_by"] == "sprt"
+    fixed = [gust, "--runs", "30", "--format", "json"]
+    by_env = _estimate(*fixed, SYNCGUARD_SCHEDULER=scheduler)
+    assert by_env.returncode == 0, by_env.stderr
+    assert by_env.stdout == _estimate(*fixed, "--jobs", "1").stdout
+    dead = _estimate(*fixed, "--scheduler", "tcp://127.0.0.1:9")
+    assert dead.returncode == 2 and "cannot reach the Dask scheduler" in dead.stderr
+    assert "Traceback" not in dead.stderr
+
+
 def test_an_unreachable_scheduler_is_bad_input(tmp_path: Path) -> None:
     here = tmp_path / "none"
     done = _run_in(here, FILES[3], "--scheduler", "tcp://127.0.0.1:9")

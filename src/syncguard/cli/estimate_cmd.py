@@ -25,10 +25,11 @@ from syncguard.cli.common import (
     whole_option,
     write_file,
 )
-from syncguard.cli.exit_codes import OK, UNKNOWN, VIOLATED
+from syncguard.cli.exit_codes import BAD_INPUT, OK, UNKNOWN, VIOLATED
 from syncguard.planner import store
 from syncguard.scenario import EstimateEntry, Scenario
 from syncguard.scenario.schema import MAX_RECOVERY_STEPS
+from syncguard.verifier.cluster import SCHEDULER_ENV, ClusterError, ClusterPool
 from syncguard.verifier.estimate import EVENTS, MAX_RUNS, Estimate, Question, estimate
 from syncguard.verifier.isolate import available_cpus
 from syncguard.verifier.statistics import INTERVAL_METHODS
@@ -176,6 +177,19 @@ SeedOpt = Annotated[
         parser=whole_option("--seed", low=0, high=2**32 - 1),
     ),
 ]
+SchedulerOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        metavar="ADDRESS",
+        envvar=SCHEDULER_ENV,
+        show_envvar=True,
+        help="Send the runs to the Dask cluster whose scheduler is at ADDRESS (e.g. "
+        "tcp://10.0.0.5:8786) instead of local worker processes; the output is the same. "
+        "Needs syncguard[cluster].",
+        show_default=False,
+    ),
+]
 JobsOpt = Annotated[
     int | None,
     typer.Option(
@@ -209,6 +223,7 @@ def estimate_command(
     beta: BetaOpt = 0.05,
     seed: SeedOpt = None,
     jobs: JobsOpt = None,
+    scheduler: SchedulerOpt = None,
     fmt: FormatOpt = Format.text,
     csv_path: CsvOpt = None,
     cache: CacheOpt = None,
@@ -242,6 +257,7 @@ def estimate_command(
             beta,
             seed,
             jobs,
+            scheduler,
             fmt,
             csv_path,
             cache,
@@ -266,6 +282,7 @@ def _estimate(
     beta: float,
     seed: int | None,
     jobs: int | None,
+    scheduler: str | None,
     fmt: Format,
     csv_path: str | None,
     cache: str | None,
@@ -294,11 +311,24 @@ def _estimate(
     workers = min(available_cpus(), MAX_JOBS) if jobs is None else jobs
     err = output.stderr()
     results: list[Estimate] = []
-    with store.using(directory):
-        for q in questions:
-            results.append(estimate(sc, q, jobs=workers, on_run=_progress(err, q)))
-            if sys.stderr.isatty():
-                err.print("\r\x1b[2K", end="", markup=False)
+    cluster = None
+    if scheduler is not None and scheduler.strip():
+        cluster = ClusterPool(scheduler.strip())
+        try:
+            cluster.__enter__()
+        except ClusterError as exc:
+            err.print(f"error: {exc}", markup=False)
+            return BAD_INPUT
+    try:
+        with store.using(directory):
+            for q in questions:
+                found = estimate(sc, q, jobs=workers, on_run=_progress(err, q), cluster=cluster)
+                results.append(found)
+                if sys.stderr.isatty():
+                    err.print("\r\x1b[2K", end="", markup=False)
+    finally:
+        if cluster is not None:
+            cluster.close()
     if csv_path is not None:
         write_file(csv_path, runs_csv(results), what="CSV")
     out = output.stdout()

@@ -19,7 +19,7 @@ from __future__ import annotations
 import time
 import traceback
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, Generic, TypeVar
 
 from syncguard.model.exceptions import SyncguardError
 from syncguard.scenario import Scenario
@@ -45,6 +45,9 @@ _POLL_SECONDS = 0.02
 """How often the tasks in flight are looked at."""
 
 _SCENARIOS: dict[tuple[str, str], Scenario] = {}
+
+J = TypeVar("J")
+R = TypeVar("R")
 
 
 class ClusterError(SyncguardError, ConnectionError):
@@ -113,6 +116,12 @@ class ClusterPool:
             client, self._client = self._client, None
             client.close()
 
+    @property
+    def client(self) -> Any:
+        """The connected ``distributed.Client``."""
+        assert self._client is not None, "use ClusterPool as a context manager"
+        return self._client
+
     def threads(self) -> int:
         """How many units the cluster runs at once (its workers' threads)."""
         return int(sum(self._client.nthreads().values()))
@@ -171,6 +180,69 @@ class ClusterPool:
         return jobs.results()
 
 
+class ClusterRuns(Generic[J, R]):
+    """Independent runs of one scenario on the cluster of ``cluster`` (connected), with the
+    interface of :class:`~syncguard.verifier.runpool.RunPool` (``estimate --scheduler``).
+
+    Each job is a task ``work(text, path, job)`` that carries the scenario's text (a cluster's
+    worker need not see the file; ``work`` parses it once per worker process); tasks are
+    submitted in index order, with two in flight per worker thread, and each result is given to
+    ``on_result`` with the job's index, in completion order. When ``on_result`` asks to stop,
+    or anything is raised here (Ctrl-C above all), every task still in flight is cancelled.
+    """
+
+    def __init__(
+        self, cluster: ClusterPool, scenario: Scenario, work: Callable[[str, str, J], R]
+    ) -> None:
+        self._cluster = cluster
+        self._scenario = scenario
+        self._work = work
+
+    def run(self, grid: Sequence[J], on_result: Callable[[int, R], bool]) -> dict[int, R]:
+        """Run the jobs of ``grid``; the results received, by index.
+
+        Raises
+        ------
+        ClusterError
+            If the cluster lost a task or a task raised (a worker died, say).
+        """
+        client = self._cluster.client
+        text, path = self._scenario.text, self._scenario.path
+        flying: dict[Any, int] = {}
+        results: dict[int, R] = {}
+        todo = iter(enumerate(grid))
+        exhausted = False
+        try:
+            while True:
+                slots = 2 * max(1, self._cluster.threads())
+                while not exhausted and len(flying) < slots:
+                    item = next(todo, None)
+                    if item is None:
+                        exhausted = True
+                        break
+                    index, job = item
+                    future = client.submit(self._work, text, path, job, pure=False, retries=0)
+                    flying[future] = index
+                if not flying:
+                    return results
+                finished = [f for f in flying if f.done()]
+                if not finished:
+                    time.sleep(_POLL_SECONDS)  # a short sleep: Ctrl-C is taken at once
+                for future in sorted(finished, key=flying.__getitem__):
+                    index = flying.pop(future)
+                    if future.status != "finished":
+                        raise ClusterError(
+                            f"the cluster gave no result for run {index}: {future.status}: "
+                            f"{future.exception()!r}"
+                        )
+                    results[index] = future.result()
+                    if on_result(index, results[index]):
+                        return results
+        finally:
+            for future in flying:
+                future.cancel()
+
+
 def _answer_of(future: Any) -> Answer | CheckFailure:
     if future.status != "finished":
         return CheckFailure(f"the cluster lost the task ({future.status})")
@@ -181,4 +253,4 @@ def _answer_of(future: Any) -> Answer | CheckFailure:
     return answer
 
 
-__all__ = ["SCHEDULER_ENV", "ClusterError", "ClusterPool", "remote_unit"]
+__all__ = ["SCHEDULER_ENV", "ClusterError", "ClusterPool", "ClusterRuns", "remote_unit"]

@@ -49,7 +49,8 @@ from syncguard.model.estimation import (
 )
 from syncguard.model.properties import PropertySpec
 from syncguard.planner.cache import CachingPlanner
-from syncguard.scenario import Scenario, load_scenario
+from syncguard.scenario import Scenario, load_scenario, parse_scenario
+from syncguard.verifier.cluster import ClusterPool, ClusterRuns
 from syncguard.verifier.properties import disturbances_between, judge
 from syncguard.verifier.runpool import RunPool
 from syncguard.verifier.statistics import Interval, Sprt, proportion_interval
@@ -257,12 +258,26 @@ def _work(job: tuple[Question, int]) -> RunOutcome:
     return run_one(_MISSION, *job)
 
 
+_REMOTE_MISSIONS: dict[tuple[str, str], Mission] = {}
+
+
+def remote_run(text: str, path: str, job: tuple[Question, int]) -> RunOutcome:
+    """One run on a Dask cluster's worker (:class:`~syncguard.verifier.cluster.ClusterRuns`):
+    the scenario is parsed from its text once per worker process."""
+    key = (path, text)
+    mission = _REMOTE_MISSIONS.get(key)
+    if mission is None:
+        mission = _REMOTE_MISSIONS[key] = parse_scenario(text, path).mission
+    return run_one(mission, *job)
+
+
 def estimate(
     scenario: Scenario,
     question: Question,
     *,
     jobs: int = 1,
     on_run: Callable[[int, int], None] | None = None,
+    cluster: ClusterPool | None = None,
 ) -> Estimate:
     """Estimate the question's probability on ``scenario`` (which has a random model).
 
@@ -270,6 +285,9 @@ def estimate(
     ----------
     jobs
         Worker processes (1: run in this process).
+    cluster
+        A connected Dask cluster to run on instead of local workers (``jobs`` is then
+        ignored); the estimate is the same.
     on_run
         Called with (runs taken in index order, successes) as the tally grows (progress).
 
@@ -292,7 +310,7 @@ def estimate(
         raise ValueError("; ".join(problems))
     tally = _Tally(question)
     limit = question.limit
-    if jobs <= 1 or limit <= 1:
+    if cluster is None and (jobs <= 1 or limit <= 1):
         for run in range(limit):
             stop = tally.add(run_one(scenario.mission, question, run))
             if on_run is not None:
@@ -312,7 +330,10 @@ def estimate(
         return False
 
     grid = _LazyGrid(question, limit)
-    RunPool(scenario.path, min(jobs, limit), _init_worker, _work).run(grid, got)
+    if cluster is not None:
+        ClusterRuns(cluster, scenario, remote_run).run(grid, got)
+    else:
+        RunPool(scenario.path, min(jobs, limit), _init_worker, _work).run(grid, got)
     return tally.result()
 
 
