@@ -6,11 +6,13 @@ import io
 import itertools
 import statistics
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from types import ModuleType
 from typing import TYPE_CHECKING, Any, BinaryIO
 
 from syncguard.executor import StepRecord
 from syncguard.model import AgentPlan, Mission
+from syncguard.verifier.statistics import Interval
 from syncguard.verifier.sweep import SweepRow
 
 if TYPE_CHECKING:
@@ -46,6 +48,16 @@ def sweep_plot(rows: Sequence[SweepRow], horizon: int, title: str, path: str | B
     ``path`` is a file name (its suffix picks the format) or a binary stream (PNG)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(9, 4.2), dpi=120)
+    _runs_panel(ax, rows, horizon, title)
+    fig.tight_layout()
+    fig.savefig(path, format=None if isinstance(path, str) else "png")
+    plt.close(fig)
+
+
+def _runs_panel(ax: Axes, rows: Sequence[SweepRow], horizon: int, title: str) -> float:
+    """The runs of Fig. 3 on ``ax``: task time per run (jittered around its level), aborted
+    runs in a band above the horizon, colour for Theorem 2's conditions, the mean task time,
+    a legend; returns the jitter width (the least gap between levels)."""
     levels = sorted({r.level for r in rows})
     width = min((b - a for a, b in itertools.pairwise(levels)), default=0.1)
     abort_y = horizon + 2
@@ -66,9 +78,7 @@ def sweep_plot(rows: Sequence[SweepRow], horizon: int, title: str, path: str | B
         title=f"{len(rows)} runs, {aborted} aborted",
         title_fontsize=7,
     )
-    fig.tight_layout()
-    fig.savefig(path, format=None if isinstance(path, str) else "png")
-    plt.close(fig)
+    return width
 
 
 def sweep_png(rows: Sequence[SweepRow], horizon: int, title: str) -> bytes:
@@ -137,6 +147,62 @@ def _task_time_axis(ax: Axes, horizon: int, abort_y: int) -> None:
     ax.set_yticks(ticks)
     ax.set_yticklabels([*(str(t) for t in ticks[:-1]), "aborted"])
     ax.set_ylim(bottom=0, top=abort_y + 1)
+
+
+@dataclass(frozen=True)
+class LevelShare:
+    """A share of the runs at one level (``k`` of ``n``) with its confidence interval, for the
+    lower panel of :func:`random_sweep_plot`."""
+
+    level: float
+    label: str
+    k: int
+    n: int
+    interval: Interval
+
+
+def random_sweep_plot(
+    rows: Sequence[SweepRow],
+    shares: Sequence[LevelShare],
+    horizon: int,
+    title: str,
+    path: str | BinaryIO,
+) -> None:
+    """Fig. 3 under a random disturbance model: above, :func:`sweep_plot`'s runs (task time per
+    run, aborted runs in a band above the horizon, colour for Theorem 2's conditions); below,
+    each share (e.g. "task done by H") per level as ``k/n`` with its confidence interval."""
+    plt = _pyplot()
+    fig, (ax, low) = plt.subplots(
+        2, 1, figsize=(9, 6.4), dpi=120, sharex=True, gridspec_kw={"height_ratios": [3, 2]}
+    )
+    width = _runs_panel(ax, rows, horizon, title)
+    ax.set_xlabel("")
+    labels = list(dict.fromkeys(s.label for s in shares))
+    for i, (label, colour) in enumerate(
+        zip(labels, ("tab:blue", "tab:green", "tab:red"), strict=False)
+    ):
+        mine = [s for s in shares if s.label == label]
+        offset = (i - (len(labels) - 1) / 2) * width * 0.12
+        xs = [s.level + offset for s in mine]
+        ys = [s.k / s.n for s in mine]
+        below = [y - s.interval.low for y, s in zip(ys, mine, strict=True)]
+        above = [s.interval.high - y for y, s in zip(ys, mine, strict=True)]
+        low.errorbar(xs, ys, yerr=[below, above], fmt="o", ms=4, capsize=3, c=colour, label=label)
+    confidence = shares[0].interval.confidence if shares else 0.95
+    low.set_ylim(-0.05, 1.05)
+    low.set_ylabel("share of runs")
+    low.set_xlabel("disturbance level (probability per agent and step)")
+    low.legend(
+        fontsize=7,
+        loc="upper left",
+        bbox_to_anchor=(1.13, 1.0),
+        title=f"k/n with {confidence:g} intervals",
+        title_fontsize=7,
+    )
+    low.grid(axis="y", lw=0.4, alpha=0.5)
+    fig.tight_layout()
+    fig.savefig(path, format=None if isinstance(path, str) else "png")
+    plt.close(fig)
 
 
 def _jitter(seed: int, width: float) -> float:
