@@ -5,13 +5,11 @@ from __future__ import annotations
 
 import enum
 import json
-import sys
 from collections.abc import Callable, Mapping
 from dataclasses import replace
 from typing import Annotated
 
 import typer
-from rich.console import Console
 
 from syncguard.cli import helptext, output
 from syncguard.cli.cache_cmd import CacheOpt, NoCacheOpt, cache_directory
@@ -34,6 +32,8 @@ from syncguard.verifier.estimate import EVENTS, MAX_RUNS, Estimate, Question, es
 from syncguard.verifier.isolate import available_cpus
 from syncguard.verifier.statistics import INTERVAL_METHODS
 from syncguard.views.estimate_report import estimates_json, estimates_text, runs_csv
+from syncguard.views.printable import printable
+from syncguard.views.progress import ProgressBar, progress_bar
 
 EXAMPLE = """\b
 Examples:
@@ -322,10 +322,9 @@ def _estimate(
     try:
         with store.using(directory):
             for q in questions:
-                found = estimate(sc, q, jobs=workers, on_run=_progress(err, q), cluster=cluster)
+                with progress_bar(err, printable(q.label()), q.limit) as bar:
+                    found = estimate(sc, q, jobs=workers, on_run=_progress(bar, q), cluster=cluster)
                 results.append(found)
-                if sys.stderr.isatty():
-                    err.print("\r\x1b[2K", end="", markup=False)
     finally:
         if cluster is not None:
             cluster.close()
@@ -397,12 +396,13 @@ def _exit_code(results: list[Estimate]) -> int:
     return OK
 
 
-def _progress(err: Console, q: Question) -> Callable[[int, int], None]:
-    """A callback that shows the runs so far on a terminal's standard error, in place."""
+def _progress(bar: ProgressBar, q: Question) -> Callable[[int, int], None]:
+    """A callback that moves ``bar`` (a terminal's, or nothing) as the runs come in."""
+    label = printable(q.label())
 
     def show(done: int, met: int) -> None:
-        if sys.stderr.isatty():
-            err.print(f"\r{q.label()}: {met}/{done} runs met it", end="", markup=False)
+        bar.describe(f"{label}: {met}/{done} met")
+        bar.reach(done)
 
     return show
 

@@ -1,4 +1,4 @@
-"""A transient progress bar for long commands (``syncguard verify``), on a terminal only."""
+"""A transient progress bar for long commands (``verify``, ``estimate``), on a terminal only."""
 
 from __future__ import annotations
 
@@ -31,6 +31,11 @@ class ProgressBar:
         """Show ``text`` next to the bar."""
         if self._progress is not None and self._task is not None:
             self._progress.update(self._task, description=text)
+
+    def reach(self, done: int) -> None:
+        """Show ``done`` items done (a count that only grows)."""
+        if self._progress is not None and self._task is not None:
+            self._progress.update(self._task, completed=done)
 
     def advance(self) -> None:
         """Count one more item done."""
