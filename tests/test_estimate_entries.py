@@ -254,3 +254,30 @@ def test_verify_leaves_estimate_entries_to_estimate(tmp_path: Path) -> None:
     valid = _cli("validate", str(mixed))
     assert valid.returncode == 0, valid.stderr
     assert "1 check(s), 1 estimate(s))" in valid.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--of", "sync"], "--of sync needs --agent AGENT"),
+        (["--agent", "U"], "--agent applies to --of sync, satisfaction or recoverable, not task"),
+        (["--max-steps", "2"], "--max-steps applies to --of recoverable only"),
+        (["--of", "sync", "--agent", "Z"], "--agent Z: no such agent in"),
+        (["--at-least", "0.5", "--at-most", "0.6"], "--at-least and --at-most exclude each other"),
+        (["--width", "0.1", "--at-least", "0.5"], "--width and a threshold"),
+        (["--at-least", "1.2"], "--at-least: must be a number strictly between 0 and 1"),
+        (["--at-least", "0.99"], "the indifference region 0.99 ± 0.05 must lie strictly"),
+    ],
+)
+def test_command_line_misuse_is_bad_input(args: list[str], message: str) -> None:
+    done = _cli("estimate", str(GUST), "--jobs", "1", *args)
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert message in done.stderr and "Traceback" not in done.stderr
+    assert done.stdout == ""
+
+
+def test_a_scenario_without_a_random_model_is_bad_input() -> None:
+    fig2 = Path(__file__).parents[1] / "case_studies" / "fig2_demo" / "scenario.yaml"
+    done = _cli("estimate", str(fig2))
+    assert done.returncode == 2
+    assert "disturbances.random: estimate needs a random disturbance model" in done.stderr

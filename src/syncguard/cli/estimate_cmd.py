@@ -28,7 +28,14 @@ from syncguard.planner import store
 from syncguard.scenario import EstimateEntry, Scenario
 from syncguard.scenario.schema import MAX_RECOVERY_STEPS
 from syncguard.verifier.cluster import SCHEDULER_ENV, ClusterError, ClusterPool
-from syncguard.verifier.estimate import EVENTS, MAX_RUNS, Estimate, Question, estimate
+from syncguard.verifier.estimate import (
+    EVENTS,
+    EVENTS_WITH_AGENT,
+    MAX_RUNS,
+    Estimate,
+    Question,
+    estimate,
+)
 from syncguard.verifier.isolate import available_cpus
 from syncguard.verifier.statistics import INTERVAL_METHODS
 from syncguard.views.estimate_report import estimates_json, estimates_text, runs_csv
@@ -381,6 +388,12 @@ def _questions(
     for q in questions:
         if q.agent is not None and q.agent not in sc.mission.agent_names:
             raise fail(f"--agent {q.agent}: no such agent in {sc.path}")
+        if not entries and q.event in EVENTS_WITH_AGENT and q.agent is None:
+            raise fail(f"--of {q.event} needs --agent AGENT")
+        if not entries and q.event in ("task", "conditions") and q.agent is not None:
+            raise fail(f"--agent applies to --of sync, satisfaction or recoverable, not {q.event}")
+        if not entries and q.max_steps is not None and q.event != "recoverable":
+            raise fail("--max-steps applies to --of recoverable only")
         problems = q.problems()
         if problems:
             raise fail(f"estimate: {'; '.join(problems)}")
