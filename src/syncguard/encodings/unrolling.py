@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from syncguard.model import Agent, AtRegion, WithAgent, next_nodes
+from syncguard.model import Agent, AtRegion, InRange, WithAgent, next_nodes
 from syncguard.model.constraints import PlanningProblem
 
 Lit = str
@@ -458,7 +458,42 @@ class Unrolling:
                             out.append(_clause([f"(not {s})", f"p{i}_{t}_{v}"]))
                             out.append(_clause([f"(not {s})", f"p{j}_{t}_{v}"]))
                         options.append(s)
+                elif isinstance(clause, InRange):
+                    options += self._in_range(clause, i, t, declared)
             out.append(_clause([f"(not {guard})", *sorted(set(options))]))
+
+    def _in_range(self, clause: InRange, i: int, t: int, declared: set[str]) -> list[Lit]:
+        """The options of a range link of agent ``i`` at step ``t``: per node ``u`` agent ``i``
+        may hold, ``p(i,t,u) ∧ ∨_{v in range of u} p(j,t,v)`` as a fresh Boolean (``p(i,t,u)``
+        itself where every node agent ``j`` may hold is in range)."""
+        m = self.problem.mission
+        g = m.graph
+        out = self._lines
+        j = m.index(clause.agent)
+        dom_j = set(self._dom(j, t))
+        # the clause's key in the variable names: equal clauses share their variables
+        tag = f"m{clause.metres!r}" if clause.metres is not None else f"h{clause.hops}"
+        tag = tag.replace(".", "d").replace("-", "n").replace("+", "p")
+        options: list[Lit] = []
+        for u in sorted(self._dom(i, t)):
+            reach = m.reach(clause, g.nodes[u])
+            if len(reach) < len(dom_j):
+                near = sorted(dom_j.intersection(g.index(v) for v in reach))
+            else:
+                near = sorted(v for v in dom_j if g.nodes[v] in reach)
+            if not near:
+                continue
+            if len(near) == len(dom_j):
+                options.append(f"p{i}_{t}_{u}")
+                continue
+            s = f"r{i}_{j}_{tag}_{t}_{u}"
+            if s not in declared:
+                declared.add(s)
+                out.append(f"(declare-const {s} Bool)")
+                out.append(_clause([f"(not {s})", f"p{i}_{t}_{u}"]))
+                out.append(_clause([f"(not {s})", *(f"p{j}_{t}_{v}" for v in near)]))
+            options.append(s)
+        return options
 
     def _new_guard(self, label: str) -> str:
         name = f"g{self._guards}"

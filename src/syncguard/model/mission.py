@@ -12,7 +12,7 @@ from syncguard.model.disturbance import DisturbanceEvent, Envelope, RandomModel
 from syncguard.model.exceptions import ModelError
 from syncguard.model.graph import Graph
 from syncguard.model.state import AgentState, JointState
-from syncguard.model.sync import AtRegion, SyncRule, WithAgent
+from syncguard.model.sync import AtRegion, InRange, RangeReach, SyncRule, WithAgent
 from syncguard.model.tasks import TaskSite, TaskUpdate
 
 Algorithm = Literal["alg1", "alg3"]
@@ -64,6 +64,7 @@ class Mission:
     _added: Mapping[str, int] = field(init=False, repr=False)
     _removed: Mapping[str, int] = field(init=False, repr=False)
     _sites: Mapping[str, TaskSite] = field(init=False, repr=False)
+    _ranges: RangeReach = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.horizon < 0:
@@ -83,10 +84,18 @@ class Mission:
             if name not in index:
                 raise ModelError(f"sync: unknown agent {name!r}")
             for clause in rule:
-                if isinstance(clause, WithAgent) and (
+                if isinstance(clause, WithAgent | InRange) and (
                     clause.agent not in index or clause.agent == name
                 ):
                     raise ModelError(f"sync of {name}: bad partner {clause.agent!r}")
+                if isinstance(clause, InRange) and clause.metres is not None:
+                    missing = [n for n in self.graph.nodes if n not in self.graph.coords]
+                    if missing:
+                        raise ModelError(
+                            f"sync of {name}: {clause.describe()} needs coordinates on every "
+                            f"node ({missing[0]!r} has none)"
+                        )
+        object.__setattr__(self, "_ranges", RangeReach(self.graph))
         object.__setattr__(self, "sync", MappingProxyType(dict(self.sync)))
         self._check_random_model()
         added: dict[str, int] = {}
@@ -172,9 +181,22 @@ class Mission:
             if isinstance(clause, AtRegion):
                 if node in clause.nodes:
                     return True
+            elif isinstance(clause, InRange):
+                if self.in_range(clause, node, joint[self.index(clause.agent)].node):
+                    return True
             elif joint[self.index(clause.agent)].node == node:
                 return True
         return False
+
+    def in_range(self, clause: InRange, node: str, other: str) -> bool:
+        """Whether ``other`` is within ``clause``'s range of ``node`` (docs/semantics.md,
+        "Range links")."""
+        return self._ranges.within(clause, node, other)
+
+    def reach(self, clause: InRange, node: str) -> frozenset[str]:
+        """The nodes within ``clause``'s range of ``node`` (``node`` itself included), on the
+        whole graph (kept once computed)."""
+        return self._ranges.reach(clause, node)
 
     # -- tasks ----------------------------------------------------------------------------
     def site(self, site_id: str) -> TaskSite:

@@ -11,6 +11,7 @@ from dataclasses import replace
 
 from syncguard.model import (
     AtRegion,
+    InRange,
     InternalError,
     JointPlan,
     Mission,
@@ -92,7 +93,7 @@ def free_tail_agents(mission: Mission) -> frozenset[str]:
         clause.agent
         for name, rule in mission.sync.items()
         for clause in rule
-        if isinstance(clause, WithAgent) and _reads_partner(mission, name, rule, clause.agent)
+        if isinstance(clause, WithAgent | InRange) and _reads_partner(mission, name, rule, clause)
     }
     return frozenset(
         a.name
@@ -104,16 +105,24 @@ def free_tail_agents(mission: Mission) -> frozenset[str]:
     )
 
 
-def _reads_partner(mission: Mission, name: str, rule: tuple[SyncClause, ...], partner: str) -> bool:
-    """Whether ``name``'s sync rule can depend on where ``partner`` is: a ``with: partner``
-    clause is redundant where every node the two can share already syncs ``name`` by an
-    ``at:`` clause of the same rule (Fig. 2's UAVs meet their UGV only at depots)."""
-    shared = mission.agent(name).nodes & mission.agent(partner).nodes
+def _reads_partner(
+    mission: Mission, name: str, rule: tuple[SyncClause, ...], clause: WithAgent | InRange
+) -> bool:
+    """Whether ``name``'s sync rule can depend on where ``clause``'s partner is: a
+    ``with: partner`` clause is redundant where every node the two can share already syncs
+    ``name`` by an ``at:`` clause of the same rule (Fig. 2's UAVs meet their UGV only at
+    depots); a range link likewise where every node of ``name`` with a node of the partner in
+    range is covered."""
+    mine = mission.agent(name).nodes
+    theirs = mission.agent(clause.agent).nodes
     covered: set[str] = set()
-    for clause in rule:
-        if isinstance(clause, AtRegion):
-            covered |= clause.nodes
-    return not shared <= covered
+    for other in rule:
+        if isinstance(other, AtRegion):
+            covered |= other.nodes
+    if isinstance(clause, WithAgent):
+        return not (mine & theirs) <= covered
+    # the first node found ends the scan (the nodes in range are computed only up to it)
+    return any(not theirs.isdisjoint(mission.reach(clause, u)) for u in mine - covered)
 
 
 class CachingPlanner:

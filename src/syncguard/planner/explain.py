@@ -23,7 +23,7 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from syncguard.model import Agent, AtRegion, Graph, TaskSite, WithAgent, next_nodes
+from syncguard.model import Agent, AtRegion, Graph, InRange, TaskSite, WithAgent, next_nodes
 from syncguard.model.constraints import FrozenPrefix, PlanningProblem, SyncRequirement
 
 MAX_NODES_SHOWN = 4
@@ -193,6 +193,12 @@ def _sync_reason(problem: PlanningProblem, psi: SyncRequirement) -> str | None:
             if mine.intersection(theirs):
                 return None
             parts.append(f"meet {clause.agent} ({_where(problem, j, step=False)})")
+        elif isinstance(clause, InRange):
+            j = m.index(clause.agent)
+            theirs = g.within_hops(problem.start[j].node, steps, m.agents[j].nodes)
+            if any(m.reach(clause, u).intersection(theirs) for u in mine):
+                return None
+            parts.append(f"come {clause.describe()} ({_where(problem, j, step=False)})")
     if not parts:
         return None
     within = f"by step {psi.step}"

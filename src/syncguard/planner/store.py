@@ -49,7 +49,7 @@ from pathlib import Path
 from typing import Any
 
 from syncguard.encodings import pysat_version, z3_version
-from syncguard.model import AgentState, JointPlan, Mission, PlanError
+from syncguard.model import AgentState, InRange, JointPlan, Mission, PlanError
 from syncguard.model.constraints import PlanningProblem, check_solution, objective_value
 from syncguard.planner.oracle import Infeasible, Solution, SolveStats, solver_backend
 
@@ -128,14 +128,20 @@ def _mission(mission: Mission) -> Any:
     """What the planner reads of a mission (cached per mission object: missions are
     immutable and compared by identity)."""
     g = mission.graph
+    graph: dict[str, Any] = {
+        "nodes": list(g.nodes),
+        "edges": [list(e) for e in g.edges],
+        "regions": _canon(g.regions),
+    }
+    if any(
+        isinstance(c, InRange) and c.metres is not None for r in mission.sync.values() for c in r
+    ):
+        # a range link in metres reads the coordinates (otherwise they only draw the map)
+        graph["coords"] = [[n, [repr(float(x)) for x in g.coords[n]]] for n in g.nodes]
     return {
         "_": "Mission",
         "horizon": mission.horizon,
-        "graph": {
-            "nodes": list(g.nodes),
-            "edges": [list(e) for e in g.edges],
-            "regions": _canon(g.regions),
-        },
+        "graph": graph,
         "agents": _canon(mission.agents),
         "sync": _canon(mission.sync),
         "tasks": _canon(mission.tasks),

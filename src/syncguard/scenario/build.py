@@ -16,7 +16,7 @@ from syncguard.model.estimation import Question
 from syncguard.model.graph import Graph
 from syncguard.model.mission import Mission, PlannerConfig
 from syncguard.model.properties import PropertySpec
-from syncguard.model.sync import AtRegion, SyncClause, WithAgent
+from syncguard.model.sync import AtRegion, InRange, SyncClause, WithAgent
 from syncguard.model.tasks import TaskSite, TaskUpdate
 from syncguard.scenario.document import CheckEntry, EstimateEntry, Location
 from syncguard.scenario.schema import (
@@ -141,6 +141,10 @@ def build_mission(spec: ScenarioSpec) -> Mission:
                 rule.append(AtRegion(clause.at, graph.region(clause.at)))
             elif clause.with_ is not None:
                 rule.append(WithAgent(clause.with_))
+            elif clause.of is not None and clause.within is not None:
+                rule.append(InRange(clause.of, metres=float(clause.within)))
+            elif clause.of is not None and clause.within_hops is not None:
+                rule.append(InRange(clause.of, hops=clause.within_hops))
         sync[name] = tuple(rule)
     updates = tuple(
         TaskUpdate(u.step, tuple(_site(s) for s in u.add), tuple(u.remove))

@@ -460,19 +460,53 @@ class SemanticChecker:
             if not isinstance(clauses, list):
                 continue
             for i, clause in enumerate(clauses):
-                if not isinstance(clause, dict):
-                    continue
-                cpath: Path = (*path, i)
-                at, partner = clause.get("at"), clause.get("with")
-                if at is not None and partner is not None:
-                    self.error(cpath, "a clause has exactly one of at or with (write two clauses)")
-                elif at is None and partner is None and self.ok(cpath):
-                    self.error(cpath, "a clause needs at: REGION or with: AGENT")
-                self.region_ref((*cpath, "at"), at)
-                if isinstance(partner, str) and partner == name:
-                    self.error((*cpath, "with"), "an agent is always with itself")
-                else:
-                    self.agent_ref((*cpath, "with"), partner)
+                if isinstance(clause, dict):
+                    self._check_sync_clause(name, (*path, i), clause)
+
+    def _check_sync_clause(self, name: Any, cpath: Path, clause: dict[Any, Any]) -> None:
+        at, partner = clause.get("at"), clause.get("with")
+        metres, hops, of = clause.get("within"), clause.get("within_hops"), clause.get("of")
+        ranged = metres is not None or hops is not None
+        if at is not None and partner is not None and not ranged:
+            self.error(cpath, "a clause has exactly one of at or with (write two clauses)")
+        elif metres is not None and hops is not None:
+            self.error(cpath, "a range link has one of within (metres) or within_hops, not both")
+        elif ranged and (at is not None or partner is not None):
+            given = "at" if at is not None else "with"
+            self.error(
+                cpath,
+                f"a clause has exactly one of at, with or a range link (within/within_hops "
+                f"with of), not {given} and {'within' if metres is not None else 'within_hops'} "
+                "(write two clauses)",
+            )
+        elif not ranged and of is not None:
+            if at is None and partner is None:
+                self.error(
+                    cpath,
+                    "of: names the partner of a range link: add within: X (metres) "
+                    "or within_hops: N",
+                )
+            else:
+                self.error(
+                    (*cpath, "of"),
+                    "belongs to a range link (within or within_hops); at and with take no of",
+                )
+        elif ranged and of is None:
+            if self.ok(cpath):
+                self.error(cpath, "a range link needs of: AGENT (the agent to be in range of)")
+        elif at is None and partner is None and not ranged and self.ok(cpath):
+            self.error(
+                cpath,
+                "a clause needs at: REGION, with: AGENT or a range link "
+                "(within: X or within_hops: N, with of: AGENT)",
+            )
+        self.region_ref((*cpath, "at"), at)
+        for key, other in (("with", partner), ("of", of)):
+            if isinstance(other, str) and other == name:
+                what = "always with itself" if key == "with" else "always in range of itself"
+                self.error((*cpath, key), f"an agent is {what}")
+            else:
+                self.agent_ref((*cpath, key), other)
 
     def _site(self, path: Path, site: Any, step: int, ids: dict[str, tuple[int, Path]]) -> None:
         if not isinstance(site, dict):

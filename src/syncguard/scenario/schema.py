@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import math
 import sys
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_args
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag
 from pydantic_core import PydanticCustomError, PydanticKnownError
 
 from syncguard.model.estimation import MAX_RUNS, EstimateEvent, IntervalMethod
-from syncguard.model.properties import PropertyName, Quantifier, Status
+from syncguard.model.properties import PROPERTIES, Quantifier, Status
 
 FORMAT = "syncguard/1"
 
@@ -209,16 +209,85 @@ class AgentSpec(_Strict):
     energy: EnergySpec | None = Field(None, description="Battery; absent: no energy dimension.")
 
 
+def _check_number(low: float, high: float | None) -> Any:
+    """A before-validator refusing a non-finite number, or an integer outside ``low..high``
+    (before pydantic turns an integer too big for a float into a type error); anything that
+    is not a number is left to pydantic."""
+    top = sys.float_info.max if high is None else high
+
+    def check(value: Any) -> Any:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            return value
+        if isinstance(value, float) and not math.isfinite(value):
+            raise PydanticCustomError(
+                "finite_number",
+                "must be a finite number, not {shown}",
+                {"shown": _yaml_float(value)},
+            )
+        if value > top:
+            raise PydanticKnownError("less_than_equal", {"le": top})
+        if value < low:
+            raise PydanticKnownError("greater_than_equal", {"ge": low})
+        return value
+
+    return check
+
+
+MAX_RANGE = 2 * MAX_COORDINATE
+"""Largest ``within:`` distance of a range link (metres, the coordinates' unit): no two nodes
+of an accepted graph are farther apart (at most 2·10^9·√2; beyond 2·10^9 a range is a
+mistake rather than a link)."""
+
+_SYNC_KEYS = ("at", "with", "within", "within_hops", "of")
+
+
+def _given(key: str) -> dict[str, Any]:
+    """A JSON Schema: ``key`` is present and not null (a null key counts as absent)."""
+    return {"required": [key], "properties": {key: {"not": {"type": "null"}}}}
+
+
+def _only(*keys: str) -> dict[str, Any]:
+    """A JSON Schema branch of a sync clause: these keys are given and the other clause keys
+    are not."""
+    others = [_given(k) for k in _SYNC_KEYS if k not in keys]
+    return {"allOf": [_given(k) for k in keys], "not": {"anyOf": others}}
+
+
+Metres = Annotated[float, Field(ge=0, le=MAX_RANGE), BeforeValidator(_check_number(0, MAX_RANGE))]
+
+
 class SyncClauseSpec(_Strict):
-    """One disjunct of a sync rule: exactly one of ``at`` (a region) or ``with`` (an agent)."""
+    """One disjunct of a sync rule: exactly one of ``at`` (a region), ``with`` (an agent), or a
+    range link ``within`` (metres) / ``within_hops`` (hops) with ``of`` (an agent)."""
 
     model_config = ConfigDict(
-        json_schema_extra={"oneOf": [{"required": ["at"]}, {"required": ["with"]}]}
+        json_schema_extra={
+            "oneOf": [
+                _only("at"),
+                _only("with"),
+                _only("within", "of"),
+                _only("within_hops", "of"),
+            ]
+        }
     )
 
     at: Name | None = Field(None, description="In sync when the agent's node is in this region.")
     with_: Name | None = Field(
         None, alias="with", description="In sync when the agent shares a node with this agent."
+    )
+    within: Metres | None = Field(
+        None,
+        description="Range link: in sync when the Euclidean distance between the two agents' "
+        f"node coordinates is at most this (metres, the coordinates' unit), 0..{MAX_RANGE}; "
+        "needs of.",
+    )
+    within_hops: Annotated[int, Field(ge=0, le=MAX_RADIUS)] | None = Field(
+        None,
+        description="Range link: in sync when the shortest path between the two agents' nodes "
+        f"(on the whole graph) has at most this many edges, 0..{MAX_RADIUS}; needs of.",
+    )
+    of: Name | None = Field(
+        None, description="The other agent of a range link (within or within_hops)."
     )
 
 
@@ -292,30 +361,6 @@ class EventSpec(_Strict):
         description=f"Energy lost, 0..{MAX_ENERGY} and at most the envelope's energy_loss; "
         "default 0.",
     )
-
-
-def _check_number(low: float, high: float | None) -> Any:
-    """A before-validator refusing a non-finite number, or an integer outside ``low..high``
-    (before pydantic turns an integer too big for a float into a type error); anything that
-    is not a number is left to pydantic."""
-    top = sys.float_info.max if high is None else high
-
-    def check(value: Any) -> Any:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            return value
-        if isinstance(value, float) and not math.isfinite(value):
-            raise PydanticCustomError(
-                "finite_number",
-                "must be a finite number, not {shown}",
-                {"shown": _yaml_float(value)},
-            )
-        if value > top:
-            raise PydanticKnownError("less_than_equal", {"le": top})
-        if value < low:
-            raise PydanticKnownError("greater_than_equal", {"ge": low})
-        return value
-
-    return check
 
 
 Probability = Annotated[float, Field(ge=0, le=1), BeforeValidator(_check_number(0, 1))]
@@ -467,6 +512,14 @@ class DisturbancesSpec(_Strict):
 OpenUnit = Annotated[float, Field(gt=0, lt=1), BeforeValidator(_check_number(0, 1))]
 
 
+CheckProperty = Literal[
+    "plan", "theorem1", "sync", "satisfaction", "theorem2", "recoverability", "estimate"
+]
+"""A ``check:`` entry's property: a :data:`~syncguard.model.properties.PropertyName` or
+``estimate``, as one literal (a union of two would give two errors for one unknown name)."""
+assert get_args(CheckProperty) == (*PROPERTIES, "estimate"), "CheckProperty lags PropertyName"
+
+
 class ThresholdSpec(_Strict):
     """What an estimate entry expects: ``{at_least: p}`` or ``{at_most: p}`` (one of them)."""
 
@@ -490,7 +543,7 @@ class CheckEntrySpec(_Strict):
     random disturbance model (``property: estimate``, ``syncguard estimate``), and optionally
     what CI expects."""
 
-    property: PropertyName | Literal["estimate"] = Field(
+    property: CheckProperty = Field(
         description="Which property of docs/design.md §5, or estimate (docs/estimate.md)."
     )
     agent: Name | None = Field(

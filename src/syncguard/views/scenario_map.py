@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from syncguard.model import Mission
-from syncguard.model.sync import AtRegion
+from syncguard.model.sync import AtRegion, InRange, WithAgent
 from syncguard.views.dot import attr_list, check_target, html_text, quote, write_graph
 
 REGION_COLOURS = (
@@ -161,6 +161,15 @@ def scenario_dot(mission: Mission) -> tuple[str, str]:
         lines.append(f"  {quote(v)} {attr_list(**_node_attrs(v, marks, large, place))};")
     for a, b in graph.edges:
         lines.append(f"  {quote(a)} -- {quote(b)};")
+    for agent, rule in mission.sync.items():  # range links: dashed, between the two starts
+        for c in rule:
+            if not isinstance(c, InRange):
+                continue
+            here, there = mission.agent(agent).start, mission.agent(c.agent).start
+            if here != there:
+                tip = f"range link: {agent} {c.describe()}"
+                attrs = attr_list(style="dashed", color=SYNC, penwidth=1.2, tooltip=tip)
+                lines.append(f"  {quote(here)} -- {quote(there)} {attrs};")
     legend = _legend(mission, list(marks.regions), marks.colours, marks.starts)
     if place is not None:
         pos = place.legend_pos()
@@ -280,14 +289,25 @@ def _legend(
             f"{html_text(region)} (for {html_text(', '.join(agents))})</TD></TR>"
         )
     pairs = [
-        f"{agent} with {', '.join(c.agent for c in rule if not isinstance(c, AtRegion))}"
+        f"{agent} with {', '.join(c.agent for c in rule if isinstance(c, WithAgent))}"
         for agent, rule in mission.sync.items()
-        if any(not isinstance(c, AtRegion) for c in rule)
+        if any(isinstance(c, WithAgent) for c in rule)
     ]
     if pairs:
         rows.append(
             f'<TR><TD> </TD><TD ALIGN="LEFT">in sync when together: {html_text("; ".join(pairs))}'
             "</TD></TR>"
+        )
+    links = [
+        f"{agent} {c.describe()}"
+        for agent, rule in mission.sync.items()
+        for c in rule
+        if isinstance(c, InRange)
+    ]
+    if links:
+        rows.append(
+            f'<TR><TD><FONT COLOR="{SYNC}">- - -</FONT></TD><TD ALIGN="LEFT">range link (dashed): '
+            f"{html_text('; '.join(links))}</TD></TR>"
         )
     linked = [a for a in mission.agent_names if mission.always_in_sync(a)]
     if linked:

@@ -22,7 +22,7 @@ from importlib import resources
 from typing import Any
 
 from syncguard.model import Mission
-from syncguard.model.sync import AtRegion, WithAgent
+from syncguard.model.sync import AtRegion, InRange, WithAgent
 from syncguard.verifier.trace import RunRecord, Trace
 from syncguard.verifier.verdict import Violation
 
@@ -103,13 +103,25 @@ def map_data(mission: Mission | None, steps: list[dict[str, Any]]) -> dict[str, 
         nodes_at: set[str] = set()
         regions: list[str] = []
         with_agents: list[str] = []
+        ranges: list[dict[str, Any]] = []
         for rule in rules:
             if isinstance(rule, AtRegion):
                 nodes_at |= set(rule.nodes)
                 regions.append(rule.region)
             elif isinstance(rule, WithAgent):
                 with_agents.append(rule.agent)
+            elif isinstance(rule, InRange):
+                ranges.append(
+                    {
+                        "of": rule.agent,
+                        "metres": rule.metres,
+                        "hops": rule.hops,
+                        "text": rule.describe(),
+                    }
+                )
         sync[agent] = {"nodes": sorted(nodes_at), "regions": regions, "with": with_agents}
+        if ranges:  # range links (within / within_hops): only where the scenario has some
+            sync[agent]["range"] = ranges
     sites = [
         {
             "id": s.id,
