@@ -54,7 +54,14 @@ def sweep_plot(rows: Sequence[SweepRow], horizon: int, title: str, path: str | B
     plt.close(fig)
 
 
-def _runs_panel(ax: Axes, rows: Sequence[SweepRow], horizon: int, title: str) -> float:
+def _runs_panel(
+    ax: Axes,
+    rows: Sequence[SweepRow],
+    horizon: int,
+    title: str,
+    *,
+    aborted_after_task: bool = False,
+) -> float:
     """The runs of Fig. 3 on ``ax``: task time per run (jittered around its level), aborted
     runs in a band above the horizon, colour for Theorem 2's conditions, the mean task time,
     a legend; returns the jitter width (the least gap between levels)."""
@@ -66,9 +73,11 @@ def _runs_panel(ax: Axes, rows: Sequence[SweepRow], horizon: int, title: str) ->
         (False, "tab:orange", "conditions failed"),
     ):
         runs = [r for r in rows if r.conditions_held == held]
-        _scatter_runs(ax, runs, width, abort_y, colour, label)
-    _mean_line(ax, rows, levels)
-    _task_time_axis(ax, horizon, abort_y)
+        _scatter_runs(
+            ax, runs, width, abort_y, colour, label, aborted_after_task=aborted_after_task
+        )
+    _mean_line(ax, rows, levels, with_aborted=aborted_after_task)
+    _task_time_axis(ax, horizon, abort_y, band="not done" if aborted_after_task else "aborted")
     ax.set_title(title)
     aborted = sum(1 for r in rows if r.aborted or r.task_time is None)
     ax.legend(
@@ -89,46 +98,75 @@ def sweep_png(rows: Sequence[SweepRow], horizon: int, title: str) -> bytes:
 
 
 def _scatter_runs(
-    ax: Axes, runs: Sequence[SweepRow], width: float, abort_y: int, colour: str, label: str
+    ax: Axes,
+    runs: Sequence[SweepRow],
+    width: float,
+    abort_y: int,
+    colour: str,
+    label: str,
+    *,
+    aborted_after_task: bool = False,
 ) -> None:
-    """Completed runs at their task time (dots), aborted ones at ``abort_y`` (crosses)."""
+    """Completed runs at their task time (dots), aborted ones at ``abort_y`` (crosses). With
+    ``aborted_after_task``, a run that did the task and aborted later (an agent lost after the
+    last site was visited) is drawn at its task time as a triangle, and only runs that never
+    did the task go to ``abort_y``."""
+
+    def x(r: SweepRow) -> float:
+        return r.level + _jitter(r.seed, width)
+
     done = [r for r in runs if r.task_time is not None and not r.aborted]
     ax.scatter(
-        [r.level + _jitter(r.seed, width) for r in done],
+        [x(r) for r in done],
         [float(r.task_time or 0) for r in done],
         s=18,
         c=colour,
         alpha=0.75,
         label=f"task done, {label}",
     )
-    lost = [r for r in runs if r.aborted or r.task_time is None]
+    later = [r for r in runs if r.task_time is not None and r.aborted] if aborted_after_task else []
+    if later:
+        ax.scatter(
+            [x(r) for r in later],
+            [float(r.task_time or 0) for r in later],
+            s=24,
+            c=colour,
+            marker="^",
+            alpha=0.75,
+            label=f"task done, aborted later, {label}",
+        )
+    lost = [r for r in runs if (r.aborted or r.task_time is None) and r not in later]
     ax.scatter(
-        [r.level + _jitter(r.seed, width) for r in lost],
+        [x(r) for r in lost],
         [abort_y for _ in lost],
         s=28,
         c=colour,
         marker="x",
-        label=f"aborted, {label}",
+        label=f"{'task not done' if aborted_after_task else 'aborted'}, {label}",
     )
 
 
-def _mean_line(ax: Axes, rows: Sequence[SweepRow], levels: list[float]) -> None:
-    """The mean task time of the completed runs, level by level."""
+def _mean_line(
+    ax: Axes, rows: Sequence[SweepRow], levels: list[float], *, with_aborted: bool = False
+) -> None:
+    """The mean task time of the completed runs (with ``with_aborted``: of every run that did
+    the task, aborted later or not), level by level."""
     means = []
     for level in levels:
         times = [
             r.task_time
             for r in rows
-            if r.level == level and r.task_time is not None and not r.aborted
+            if r.level == level and r.task_time is not None and (with_aborted or not r.aborted)
         ]
         means.append(statistics.mean(times) if times else None)
     xs = [lv for lv, m in zip(levels, means, strict=True) if m is not None]
     ys = [m for m in means if m is not None]
+    which = "runs that did the task" if with_aborted else "completed runs"
     if xs:
-        ax.plot(xs, ys, "-", c="tab:blue", lw=1.5, label="mean task time (completed runs)")
+        ax.plot(xs, ys, "-", c="tab:blue", lw=1.5, label=f"mean task time ({which})")
 
 
-def _task_time_axis(ax: Axes, horizon: int, abort_y: int) -> None:
+def _task_time_axis(ax: Axes, horizon: int, abort_y: int, band: str = "aborted") -> None:
     """Axis labels, the horizon as a dashed line, and an ``aborted`` tick at ``abort_y``."""
     ax.axhline(horizon, c="grey", lw=0.8, ls="--")
     ax.text(
@@ -145,7 +183,7 @@ def _task_time_axis(ax: Axes, horizon: int, abort_y: int) -> None:
     every = max(1, horizon // 8)
     ticks = [*range(0, horizon + 1, every), abort_y]
     ax.set_yticks(ticks)
-    ax.set_yticklabels([*(str(t) for t in ticks[:-1]), "aborted"])
+    ax.set_yticklabels([*(str(t) for t in ticks[:-1]), band])
     ax.set_ylim(bottom=0, top=abort_y + 1)
 
 
@@ -175,7 +213,7 @@ def random_sweep_plot(
     fig, (ax, low) = plt.subplots(
         2, 1, figsize=(9, 6.4), dpi=120, sharex=True, gridspec_kw={"height_ratios": [3, 2]}
     )
-    width = _runs_panel(ax, rows, horizon, title)
+    width = _runs_panel(ax, rows, horizon, title, aborted_after_task=True)
     ax.set_xlabel("")
     labels = list(dict.fromkeys(s.label for s in shares))
     for i, (label, colour) in enumerate(
