@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from syncguard.scenario import load_scenario
+from syncguard.verifier import estimate as estimate_module
 from syncguard.verifier.estimate import WIDTH_CHECK_EVERY, Question, estimate
 from syncguard.verifier.statistics import proportion_interval
 
@@ -107,13 +108,41 @@ def test_the_width_rule_stops_at_the_first_narrow_enough_checkpoint() -> None:
     assert too_narrow.status == "unknown"
 
 
-def test_runs_are_a_prefix_whatever_the_limit_or_the_workers() -> None:
+def test_runs_are_a_prefix_whatever_the_limit_or_the_workers(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     sc = load_scenario(str(GUST))
     short = estimate(sc, Question("task", runs=30))
+    # these runs take milliseconds, so with workers they would all be made in this process
+    # first (IN_PROCESS_SECONDS): without that time, one run is, and the rest go to 2 workers
+    monkeypatch.setattr(estimate_module, "IN_PROCESS_SECONDS", 0.0)
     long = estimate(sc, Question("task", runs=60), jobs=2)
     assert long.outcomes[:30] == short.outcomes
+    decided = estimate(sc, Question("task", threshold=0.5), jobs=2)
+    monkeypatch.undo()
+    assert decided == estimate(sc, Question("task", threshold=0.5), jobs=2)  # in this process
     again = estimate(sc, Question("task", runs=30, seed=1))
     assert again.outcomes != short.outcomes  # another seed, other runs
+
+
+def test_with_workers_a_quick_mission_is_run_in_this_process(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Workers are started only once the runs made here took IN_PROCESS_SECONDS."""
+    started: list[int] = []
+    real = estimate_module.RunPool.run
+
+    def run(self: object, grid: object, on_result: object) -> object:
+        started.append(len(grid))  # type: ignore[arg-type]
+        return real(self, grid, on_result)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(estimate_module.RunPool, "run", run)
+    sc = load_scenario(str(GUST))
+    estimate(sc, Question("task", runs=50), jobs=2)
+    assert started == []
+    monkeypatch.setattr(estimate_module, "IN_PROCESS_SECONDS", 0.0)
+    estimate(sc, Question("task", runs=50), jobs=2)
+    assert started == [49]  # run 0 here, runs 1..49 on the workers
 
 
 def test_output_bytes_do_not_depend_on_the_number_of_workers() -> None:

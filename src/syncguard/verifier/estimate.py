@@ -30,6 +30,8 @@ Wald's SPRT (:class:`~syncguard.verifier.statistics.Sprt`) on "P ≥ θ" (on the
 
 from __future__ import annotations
 
+import math
+import time
 import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -245,6 +247,11 @@ class _Tally:
         )
 
 
+IN_PROCESS_SECONDS = 2.0
+"""With several workers, runs are made in this process first, until this long has passed (or
+the question is answered); the rest go to the workers. A worker takes about this long to
+start, so a small mission never waits for one, and a big one loses at most one run's overlap."""
+
 _MISSION: Mission | None = None
 
 
@@ -310,18 +317,26 @@ def estimate(
         raise ValueError("; ".join(problems))
     tally = _Tally(question)
     limit = question.limit
-    if cluster is None and (jobs <= 1 or limit <= 1):
-        for run in range(limit):
-            stop = tally.add(run_one(scenario.mission, question, run))
+    first = 0  # the runs made in this process
+    if cluster is None:
+        # Runs in this process until starting workers pays: a small mission's run takes
+        # milliseconds and a worker seconds to start (imports, a cold planner cache).
+        until = time.monotonic() + IN_PROCESS_SECONDS if jobs > 1 else math.inf
+        while first < limit:
+            stop = tally.add(run_one(scenario.mission, question, first))
+            first += 1
+            if stop:
+                return tally.result()
             if on_run is not None:
                 on_run(len(tally.outcomes), tally.successes)
-            if stop:
+            if time.monotonic() >= until:
                 break
-        return tally.result()
+        if first == limit:
+            return tally.result()
     waiting: dict[int, RunOutcome] = {}
 
     def got(index: int, outcome: RunOutcome) -> bool:
-        waiting[index] = outcome
+        waiting[first + index] = outcome
         while len(tally.outcomes) in waiting:  # the next run in index order has arrived
             if tally.add(waiting.pop(len(tally.outcomes))):
                 return True
@@ -329,26 +344,27 @@ def estimate(
                 on_run(len(tally.outcomes), tally.successes)
         return False
 
-    grid = _LazyGrid(question, limit)
+    grid = _LazyGrid(question, first, limit)
     if cluster is not None:
         ClusterRuns(cluster, scenario, remote_run).run(grid, got)
     else:
-        RunPool(scenario.path, min(jobs, limit), _init_worker, _work).run(grid, got)
+        RunPool(scenario.path, min(jobs, limit - first), _init_worker, _work).run(grid, got)
     return tally.result()
 
 
 class _LazyGrid(Sequence[tuple[Question, int]]):
-    """The jobs ``(question, 0) … (question, limit − 1)`` without building the list (a
+    """The jobs ``(question, first) … (question, limit − 1)`` without building the list (a
     sequential rule may stop after a few of a million)."""
 
-    def __init__(self, question: Question, limit: int) -> None:
+    def __init__(self, question: Question, first: int, limit: int) -> None:
         self._question = question
+        self._first = first
         self._limit = limit
 
     def __len__(self) -> int:
-        return self._limit
+        return self._limit - self._first
 
     def __getitem__(self, index: int) -> tuple[Question, int]:  # type: ignore[override]
-        if not 0 <= index < self._limit:
+        if not 0 <= index < len(self):
             raise IndexError(index)
-        return self._question, index
+        return self._question, self._first + index
