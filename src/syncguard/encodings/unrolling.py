@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from syncguard.model import Agent, AtRegion, InRange, WithAgent, next_nodes
+from syncguard.model import Agent, AtRegion, InRange, Relay, WithAgent, next_nodes
 from syncguard.model.constraints import PlanningProblem
 
 Lit = str
@@ -434,6 +434,7 @@ class Unrolling:
         g = m.graph
         out = self._lines
         declared: set[str] = set()
+        relays: dict[tuple[object, ...], Lit] = {}  # the relay literals made so far, by key
         for psi in p.sync:
             i = m.index(psi.agent)
             t = psi.step
@@ -460,7 +461,11 @@ class Unrolling:
                         options.append(s)
                 elif isinstance(clause, InRange):
                     options += self._in_range(clause, i, t, declared)
-            out.append(_clause([f"(not {guard})", *sorted(set(options))]))
+                elif isinstance(clause, Relay):
+                    options.append(self._relay(clause, i, t, relays))
+            line = _clause([f"(not {guard})", *sorted(set(options))])
+            if line:
+                out.append(line)
 
     def _in_range(self, clause: InRange, i: int, t: int, declared: set[str]) -> list[Lit]:
         """The options of a range link of agent ``i`` at step ``t``: per node ``u`` agent ``i``
@@ -471,9 +476,7 @@ class Unrolling:
         out = self._lines
         j = m.index(clause.agent)
         dom_j = set(self._dom(j, t))
-        # the clause's key in the variable names: equal clauses share their variables
-        tag = f"m{clause.metres!r}" if clause.metres is not None else f"h{clause.hops}"
-        tag = tag.replace(".", "d").replace("-", "n").replace("+", "p")
+        tag = _range_tag(clause)
         options: list[Lit] = []
         for u in sorted(self._dom(i, t)):
             reach = m.reach(clause, g.nodes[u])
@@ -495,11 +498,163 @@ class Unrolling:
             options.append(s)
         return options
 
+    def _relay(self, clause: Relay, i: int, t: int, memo: dict[tuple[object, ...], Lit]) -> Lit:
+        """The literal of "agent ``i`` is relayed to a grounded agent at step ``t``"
+        (docs/semantics.md, "Relays"), by layered reachability over the agents:
+        ``c0_j`` = grounded(j, t); ``c(l+1)_j = c(l)_j ∨ ∨_{k≠j} (link(j,k,t) ∧ c(l)_k)``; the
+        owner is relayed iff ``c(L)_i`` with ``L`` = :meth:`Relay.layers`. Every fresh literal
+        only implies its definition (it occurs positively in the guard's clause), and equal
+        keys (range, ground region, layer, agent, step) share their literals."""
+        m = self.problem.mission
+        n = len(m.agents)
+        tag = _range_tag(clause)
+        ground = memo.setdefault(("ground-id", clause.ground), f"{len(memo)}")
+        layer = [self._grounded(clause, j, t, f"{tag}_{ground}", memo) for j in range(n)]
+        for level in range(1, clause.layers(n) + 1):
+            nxt: list[Lit] = []
+            for j in range(n):
+                key = ("c", tag, ground, level, j, t)
+                found = memo.get(key)
+                if found is None:
+                    found = memo[key] = self._relay_layer(
+                        clause, j, t, (ground, level), layer, memo
+                    )
+                nxt.append(found)
+            if nxt == layer:
+                break  # a fixpoint: later layers are the same literals
+            layer = nxt
+        return layer[i]
+
+    def _relay_layer(
+        self,
+        clause: Relay,
+        j: int,
+        t: int,
+        at: tuple[str, int],
+        below: list[Lit],
+        memo: dict[tuple[object, ...], Lit],
+    ) -> Lit:
+        """``c(level)_j`` from the layer below (constants folded); ``at`` is the ground
+        region's id and ``level``."""
+        gid, level = at
+        if below[j] == "true":
+            return "true"
+        terms: list[Lit] = []
+        for k, reached in enumerate(below):
+            if k == j or reached == "false":
+                continue
+            link = self._link(clause, j, k, t, memo)
+            if link == "false":
+                continue
+            if link == "true" or reached == "true":
+                both = reached if link == "true" else link
+                if both == "true":
+                    return "true"
+                terms.append(both)
+                continue
+            z = f"rz{_range_tag(clause)}_{gid}_{level}_{j}_{k}_{t}"
+            self._lines.append(f"(declare-const {z} Bool)")
+            self._lines.append(_clause([f"(not {z})", link]))
+            self._lines.append(_clause([f"(not {z})", reached]))
+            terms.append(z)
+        if not terms:
+            return below[j]
+        c = f"rc{_range_tag(clause)}_{gid}_{level}_{j}_{t}"
+        self._lines.append(f"(declare-const {c} Bool)")
+        self._lines.append(_clause([f"(not {c})", below[j], *terms]))
+        return c
+
+    def _grounded(
+        self, clause: Relay, j: int, t: int, tag: str, memo: dict[tuple[object, ...], Lit]
+    ) -> Lit:
+        """grounded(j, t): ``true`` for an agent always in sync; else agent ``j`` on a node
+        within range of the ground region (``false`` without one)."""
+        m = self.problem.mission
+        if m.always_in_sync(m.agents[j].name):
+            return "true"
+        if clause.ground is None:
+            return "false"
+        key = ("g", tag, j, t)
+        found = memo.get(key)
+        if found is not None:
+            return found
+        g = m.graph
+        near = m.ground_reach(clause)
+        dom = self._dom(j, t)
+        lits = [f"p{j}_{t}_{v}" for v in dom if g.nodes[v] in near]
+        if not lits:
+            found = "false"
+        elif len(lits) == len(dom):
+            found = "true"
+        elif len(lits) == 1:
+            found = lits[0]
+        else:
+            found = f"rg{tag}_{j}_{t}"
+            self._lines.append(f"(declare-const {found} Bool)")
+            self._lines.append(_clause([f"(not {found})", *lits]))
+        memo[key] = found
+        return found
+
+    def _link(
+        self, clause: Relay, a: int, b: int, t: int, memo: dict[tuple[object, ...], Lit]
+    ) -> Lit:
+        """link(a, b, t): agents ``a`` and ``b`` on nodes within range of each other
+        (symmetric: one literal per pair), ``∨_u p(a,t,u) ∧ ∨_{v in range of u} p(b,t,v)``."""
+        if a > b:
+            a, b = b, a
+        tag = _range_tag(clause)
+        key = ("l", tag, a, b, t)
+        found = memo.get(key)
+        if found is not None:
+            return found
+        m = self.problem.mission
+        g = m.graph
+        dom_b = set(self._dom(b, t))
+        dom_a = self._dom(a, t)
+        options: list[Lit] = []
+        full = 0
+        for u in dom_a:
+            reach = m.reach(clause, g.nodes[u])
+            if len(reach) < len(dom_b):
+                near = sorted(dom_b.intersection(g.index(v) for v in reach))
+            else:
+                near = sorted(v for v in dom_b if g.nodes[v] in reach)
+            if not near:
+                continue
+            if len(near) == len(dom_b):
+                options.append(f"p{a}_{t}_{u}")
+                full += 1
+                continue
+            s = f"rq{tag}_{a}_{b}_{t}_{u}"
+            self._lines.append(f"(declare-const {s} Bool)")
+            self._lines.append(_clause([f"(not {s})", f"p{a}_{t}_{u}"]))
+            self._lines.append(_clause([f"(not {s})", *(f"p{b}_{t}_{v}" for v in near)]))
+            options.append(s)
+        if not options:
+            found = "false"
+        elif full == len(dom_a):
+            found = "true"  # every node a may hold has every node of b in range
+        elif len(options) == 1:
+            found = options[0]
+        else:
+            found = f"rl{tag}_{a}_{b}_{t}"
+            self._lines.append(f"(declare-const {found} Bool)")
+            self._lines.append(_clause([f"(not {found})", *options]))
+        memo[key] = found
+        return found
+
     def _new_guard(self, label: str) -> str:
         name = f"g{self._guards}"
         self._guards += 1
         self.groups[name] = Group(name, label)
         return name
+
+
+def _range_tag(clause: InRange | Relay) -> str:
+    """A clause's range in variable names (``m2d5`` for 2.5 metres, ``h3`` for 3 hops): equal
+    ranges share their variables."""
+    tag = f"m{clause.metres!r}" if clause.metres is not None else f"h{clause.hops}"
+    return tag.replace(".", "d").replace("-", "n").replace("+", "p")
 
 
 def _clause(lits: list[Lit]) -> str:

@@ -40,7 +40,7 @@ from syncguard.model.recovery import (
     shortest_recoveries,
 )
 from syncguard.model.state import AgentPlan, AgentState, JointPlan, JointState
-from syncguard.model.sync import AtRegion, InRange, SyncClause, SyncRule, WithAgent
+from syncguard.model.sync import AtRegion, InRange, Relay, SyncClause, SyncRule, WithAgent
 from syncguard.model.tasks import TaskSite, TaskUpdate
 from syncguard.model.transitions import (
     is_joint_transition,
@@ -81,6 +81,7 @@ __all__ = [
     "RandomModel",
     "Recharge",
     "Recovery",
+    "Relay",
     "RenderError",
     "ScenarioError",
     "SyncClause",

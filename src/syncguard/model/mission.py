@@ -12,7 +12,7 @@ from syncguard.model.disturbance import DisturbanceEvent, Envelope, RandomModel
 from syncguard.model.exceptions import ModelError
 from syncguard.model.graph import Graph
 from syncguard.model.state import AgentState, JointState
-from syncguard.model.sync import AtRegion, InRange, RangeReach, SyncRule, WithAgent
+from syncguard.model.sync import AtRegion, InRange, Ranged, RangeReach, Relay, SyncRule, WithAgent
 from syncguard.model.tasks import TaskSite, TaskUpdate
 
 Algorithm = Literal["alg1", "alg3"]
@@ -65,6 +65,7 @@ class Mission:
     _removed: Mapping[str, int] = field(init=False, repr=False)
     _sites: Mapping[str, TaskSite] = field(init=False, repr=False)
     _ranges: RangeReach = field(init=False, repr=False)
+    _grounds: dict[Relay, frozenset[str]] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.horizon < 0:
@@ -88,7 +89,13 @@ class Mission:
                     clause.agent not in index or clause.agent == name
                 ):
                     raise ModelError(f"sync of {name}: bad partner {clause.agent!r}")
-                if isinstance(clause, InRange) and clause.metres is not None:
+                if isinstance(clause, Relay) and clause.ground is not None:
+                    unknown = sorted(n for n in clause.ground if n not in self.graph)
+                    if unknown:
+                        raise ModelError(
+                            f"sync of {name}: relay ground has unknown nodes {unknown}"
+                        )
+                if isinstance(clause, InRange | Relay) and clause.metres is not None:
                     missing = [n for n in self.graph.nodes if n not in self.graph.coords]
                     if missing:
                         raise ModelError(
@@ -96,6 +103,7 @@ class Mission:
                             f"node ({missing[0]!r} has none)"
                         )
         object.__setattr__(self, "_ranges", RangeReach(self.graph))
+        object.__setattr__(self, "_grounds", {})
         object.__setattr__(self, "sync", MappingProxyType(dict(self.sync)))
         self._check_random_model()
         added: dict[str, int] = {}
@@ -184,16 +192,60 @@ class Mission:
             elif isinstance(clause, InRange):
                 if self.in_range(clause, node, joint[self.index(clause.agent)].node):
                     return True
+            elif isinstance(clause, Relay):
+                if self.relayed(clause, agent, joint):
+                    return True
             elif joint[self.index(clause.agent)].node == node:
                 return True
         return False
 
-    def in_range(self, clause: InRange, node: str, other: str) -> bool:
+    def grounded(self, clause: Relay, agent: str, node: str) -> bool:
+        """Whether ``agent`` on ``node`` is grounded for ``clause`` (docs/semantics.md,
+        "Relays"): it is always in sync, or ``node`` is within range of the ground region."""
+        return self.always_in_sync(agent) or node in self.ground_reach(clause)
+
+    def ground_reach(self, clause: Relay) -> frozenset[str]:
+        """The nodes within ``clause``'s range of some node of its ground region (none without
+        a ground region; kept once computed)."""
+        found = self._grounds.get(clause)
+        if found is None:
+            nodes: set[str] = set()
+            for g in sorted(clause.ground or ()):
+                nodes |= self.reach(clause, g)
+            found = self._grounds[clause] = frozenset(nodes)
+        return found
+
+    def relayed(self, clause: Relay, agent: str, joint: JointState) -> bool:
+        """Whether the communication graph of ``joint`` (an edge between two agents whose
+        nodes are within ``clause``'s range) joins ``agent`` to a grounded agent by a chain of
+        at most :meth:`Relay.layers` links."""
+        names = self.agent_names
+        nodes = [s.node for s in joint]
+        start = self.index(agent)
+        frontier = [start]
+        seen = {start}
+        for depth in range(clause.layers(len(names)) + 1):
+            if any(self.grounded(clause, names[k], nodes[k]) for k in frontier):
+                return True
+            if depth == clause.layers(len(names)):
+                break
+            nxt = []
+            for k in frontier:
+                for j in range(len(names)):
+                    if j not in seen and self.in_range(clause, nodes[k], nodes[j]):
+                        seen.add(j)
+                        nxt.append(j)
+            if not nxt:
+                break
+            frontier = nxt
+        return False
+
+    def in_range(self, clause: Ranged, node: str, other: str) -> bool:
         """Whether ``other`` is within ``clause``'s range of ``node`` (docs/semantics.md,
         "Range links")."""
         return self._ranges.within(clause, node, other)
 
-    def reach(self, clause: InRange, node: str) -> frozenset[str]:
+    def reach(self, clause: Ranged, node: str) -> frozenset[str]:
         """The nodes within ``clause``'s range of ``node`` (``node`` itself included), on the
         whole graph (kept once computed)."""
         return self._ranges.reach(clause, node)

@@ -1,5 +1,6 @@
-"""Synchronization states ``X^i_sync`` as a disjunction of ``at: REGION``, ``with: AGENT`` and
-range links ``within: X, of: AGENT`` / ``within_hops: N, of: AGENT``."""
+"""Synchronization states ``X^i_sync`` as a disjunction of ``at: REGION``, ``with: AGENT``,
+range links ``within: X, of: AGENT`` / ``within_hops: N, of: AGENT`` and relays
+``relay: {within: X} | {within_hops: N}, ground: REGION, max_relays: K``."""
 
 from __future__ import annotations
 
@@ -54,6 +55,62 @@ class InRange:
         return f"within {self.hops} {unit} of {self.agent}"
 
 
+@dataclass(frozen=True)
+class Relay:
+    """Agent ``i`` reaches a grounded agent through a chain of radio links (docs/semantics.md,
+    "Relays"). Every link of the chain has the same range: exactly one of ``metres`` and
+    ``hops``, read as by :class:`InRange`. An agent is grounded when it is always in sync (it
+    has no sync rule), or, with ``ground`` given (the nodes of region ``ground_name``), when its
+    node is within range of one of them. At most ``max_relays`` agents stand between ``i`` and
+    the grounded agent (``None``: any number); ``i`` grounded itself needs none."""
+
+    metres: float | None = None
+    hops: int | None = None
+    ground_name: str | None = None
+    ground: frozenset[str] | None = None
+    max_relays: int | None = None
+
+    def __post_init__(self) -> None:
+        if (self.metres is None) == (self.hops is None):
+            raise ModelError("relay: give exactly one of metres and hops")
+        if self.metres is not None and not (math.isfinite(self.metres) and self.metres >= 0):
+            raise ModelError("relay: metres must be finite and >= 0")
+        if self.hops is not None and self.hops < 0:
+            raise ModelError("relay: hops must be >= 0")
+        if (self.ground is None) != (self.ground_name is None):
+            raise ModelError("relay: give both the ground region's name and its nodes, or neither")
+        if self.max_relays is not None and self.max_relays < 0:
+            raise ModelError("relay: max_relays must be >= 0")
+
+    def describe(self) -> str:
+        """``relayed within 2 m (ground base, at most 1 relay)``."""
+        if self.metres is not None:
+            m = self.metres
+            shown = str(int(m)) if m.is_integer() and abs(m) < 1e16 else repr(m)
+            link = f"within {shown} m"
+        else:
+            link = f"within {self.hops} {'hop' if self.hops == 1 else 'hops'}"
+        extra = []
+        if self.ground_name is not None:
+            extra.append(f"ground {self.ground_name}")
+        if self.max_relays is not None:
+            extra.append(
+                f"at most {self.max_relays} {'relay' if self.max_relays == 1 else 'relays'}"
+            )
+        tail = f" ({', '.join(extra)})" if extra else ""
+        return f"relayed {link}{tail}"
+
+    def layers(self, agents: int) -> int:
+        """How many links a chain may have among ``agents`` agents: ``max_relays + 1``, and at
+        most ``agents - 1`` (a shortest chain visits no agent twice)."""
+        most = max(agents - 1, 0)
+        return most if self.max_relays is None else min(self.max_relays + 1, most)
+
+
+Ranged = InRange | Relay
+"""A clause with a range (``metres`` or ``hops``): what :class:`RangeReach` reads."""
+
+
 class RangeReach:
     """The nodes in range of each node, per range link, on one graph: computed when first asked
     and kept (up to :attr:`MAX_KEPT` node names over all the sets, then forgotten at once)."""
@@ -63,20 +120,20 @@ class RangeReach:
     def __init__(self, graph: Graph) -> None:
         self.graph = graph
         self._everywhere = frozenset(graph.nodes)
-        self._sets: dict[tuple[InRange, str], frozenset[str]] = {}
+        self._sets: dict[tuple[float | None, int | None, str], frozenset[str]] = {}
         self._kept = 0
         self._cells: dict[float, dict[tuple[int, int], list[str]]] = {}
 
-    def within(self, clause: InRange, node: str, other: str) -> bool:
+    def within(self, clause: Ranged, node: str, other: str) -> bool:
         """Whether ``other`` is in ``clause``'s range of ``node``."""
         if clause.metres is not None:
             coords = self.graph.coords
             return math.dist(coords[node], coords[other]) <= clause.metres
         return other in self.reach(clause, node)
 
-    def reach(self, clause: InRange, node: str) -> frozenset[str]:
+    def reach(self, clause: Ranged, node: str) -> frozenset[str]:
         """Every node in ``clause``'s range of ``node`` (``node`` itself included)."""
-        key = (clause, node)
+        key = (clause.metres, clause.hops, node)
         found = self._sets.get(key)
         if found is not None:
             return found
@@ -116,6 +173,6 @@ class RangeReach:
         return frozenset(out)
 
 
-SyncClause = AtRegion | WithAgent | InRange
+SyncClause = AtRegion | WithAgent | InRange | Relay
 SyncRule = tuple[SyncClause, ...]
 """A disjunction of clauses; the empty rule means "always in sync" (a permanent link)."""

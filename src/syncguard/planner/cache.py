@@ -17,6 +17,7 @@ from syncguard.model import (
     Mission,
     PlanRequest,
     PlanResponse,
+    Relay,
     SyncClause,
     WithAgent,
 )
@@ -80,7 +81,8 @@ def free_tail_agents(mission: Mission) -> frozenset[str]:
 
     Such an agent is always in sync (so it uploads and receives the new plan at ``k + 1``),
     outside the disturbance envelope and without a recharge partner (so it never leaves its
-    plan), and no agent's sync rule names it (so Φ and Ψ of ``k + 1`` never read where it is);
+    plan), and no agent's sync rule names it (so Φ and Ψ of ``k + 1`` never read where it is;
+    a relay clause names every agent, since a chain may pass through any of them);
     and the planner is called at every step. The paper's UGV of Fig. 2, riding its road on a
     permanent link, is one: its optimal routes after the next step are thousands of choices
     that nothing reads unless a replan fails.
@@ -95,6 +97,12 @@ def free_tail_agents(mission: Mission) -> frozenset[str]:
         for clause in rule
         if isinstance(clause, WithAgent | InRange) and _reads_partner(mission, name, rule, clause)
     }
+    if any(
+        isinstance(clause, Relay) and _relay_reads(mission, name, rule)
+        for name, rule in mission.sync.items()
+        for clause in rule
+    ):
+        named |= set(mission.agent_names)  # a relay chain may pass through any agent
     return frozenset(
         a.name
         for a in mission.agents
@@ -123,6 +131,16 @@ def _reads_partner(
         return not (mine & theirs) <= covered
     # the first node found ends the scan (the nodes in range are computed only up to it)
     return any(not theirs.isdisjoint(mission.reach(clause, u)) for u in mine - covered)
+
+
+def _relay_reads(mission: Mission, name: str, rule: tuple[SyncClause, ...]) -> bool:
+    """Whether a relay clause of ``name``'s rule can depend on where the other agents are: not
+    where every node ``name`` may hold already syncs it by an ``at:`` clause of the rule."""
+    covered: set[str] = set()
+    for other in rule:
+        if isinstance(other, AtRegion):
+            covered |= other.nodes
+    return not mission.agent(name).nodes <= covered
 
 
 class CachingPlanner:

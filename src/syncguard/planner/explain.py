@@ -23,7 +23,16 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from syncguard.model import Agent, AtRegion, Graph, InRange, TaskSite, WithAgent, next_nodes
+from syncguard.model import (
+    Agent,
+    AtRegion,
+    Graph,
+    InRange,
+    Relay,
+    TaskSite,
+    WithAgent,
+    next_nodes,
+)
 from syncguard.model.constraints import FrozenPrefix, PlanningProblem, SyncRequirement
 
 MAX_NODES_SHOWN = 4
@@ -199,12 +208,49 @@ def _sync_reason(problem: PlanningProblem, psi: SyncRequirement) -> str | None:
             if any(m.reach(clause, u).intersection(theirs) for u in mine):
                 return None
             parts.append(f"come {clause.describe()} ({_where(problem, j, step=False)})")
+        elif isinstance(clause, Relay):
+            if _may_relay(problem, clause, i, steps):
+                return None
+            parts.append(f"be {clause.describe()} to a grounded agent")
     if not parts:
         return None
     within = f"by step {psi.step}"
     if len(parts) == 1:
         return f"{_at(problem, i)} cannot {parts[0]} {within}"
     return f"{_at(problem, i)} can neither {', '.join(parts[:-1])} nor {parts[-1]} {within}"
+
+
+def _may_relay(problem: PlanningProblem, clause: Relay, i: int, steps: int) -> bool:
+    """Whether agent ``i`` could be relayed by ``clause`` if every agent could stand on any
+    node it can reach in ``steps`` steps (independently of the others): an over-approximation,
+    so ``False`` is a reason."""
+    m = problem.mission
+    g = m.graph
+    n = len(m.agents)
+    places = [set(g.within_hops(problem.start[k].node, steps, m.agents[k].nodes)) for k in range(n)]
+    reach = m.ground_reach(clause)
+    grounded = {
+        k for k in range(n) if m.always_in_sync(m.agents[k].name) or not places[k].isdisjoint(reach)
+    }
+    seen = {i}
+    frontier = {i}
+    for depth in range(clause.layers(n) + 1):
+        if frontier & grounded:
+            return True
+        if depth == clause.layers(n):
+            break
+        frontier = {
+            j
+            for j in range(n)
+            if j not in seen
+            and any(
+                not places[j].isdisjoint(m.reach(clause, u)) for k in frontier for u in places[k]
+            )
+        }
+        if not frontier:
+            break
+        seen |= frontier
+    return False
 
 
 # -- energy ---------------------------------------------------------------------------------

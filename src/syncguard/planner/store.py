@@ -49,7 +49,7 @@ from pathlib import Path
 from typing import Any
 
 from syncguard.encodings import pysat_version, z3_version
-from syncguard.model import AgentState, InRange, JointPlan, Mission, PlanError
+from syncguard.model import AgentState, InRange, JointPlan, Mission, PlanError, Relay
 from syncguard.model.constraints import PlanningProblem, check_solution, objective_value
 from syncguard.planner.oracle import Infeasible, Solution, SolveStats, solver_backend
 
@@ -134,9 +134,12 @@ def _mission(mission: Mission) -> Any:
         "regions": _canon(g.regions),
     }
     if any(
-        isinstance(c, InRange) and c.metres is not None for r in mission.sync.values() for c in r
+        isinstance(c, InRange | Relay) and c.metres is not None
+        for r in mission.sync.values()
+        for c in r
     ):
-        # a range link in metres reads the coordinates (otherwise they only draw the map)
+        # a range link or relay in metres reads the coordinates (otherwise they only draw
+        # the map)
         graph["coords"] = [[n, [repr(float(x)) for x in g.coords[n]]] for n in g.nodes]
     return {
         "_": "Mission",

@@ -16,7 +16,7 @@ from syncguard.model.estimation import Question
 from syncguard.model.graph import Graph
 from syncguard.model.mission import Mission, PlannerConfig
 from syncguard.model.properties import PropertySpec
-from syncguard.model.sync import AtRegion, InRange, SyncClause, WithAgent
+from syncguard.model.sync import AtRegion, InRange, Relay, SyncClause, WithAgent
 from syncguard.model.tasks import TaskSite, TaskUpdate
 from syncguard.scenario.document import CheckEntry, EstimateEntry, Location
 from syncguard.scenario.schema import (
@@ -145,6 +145,17 @@ def build_mission(spec: ScenarioSpec) -> Mission:
                 rule.append(InRange(clause.of, metres=float(clause.within)))
             elif clause.of is not None and clause.within_hops is not None:
                 rule.append(InRange(clause.of, hops=clause.within_hops))
+            elif clause.relay is not None:
+                r = clause.relay
+                rule.append(
+                    Relay(
+                        metres=None if r.within is None else float(r.within),
+                        hops=r.within_hops,
+                        ground_name=clause.ground,
+                        ground=None if clause.ground is None else graph.region(clause.ground),
+                        max_relays=clause.max_relays,
+                    )
+                )
         sync[name] = tuple(rule)
     updates = tuple(
         TaskUpdate(u.step, tuple(_site(s) for s in u.add), tuple(u.remove))

@@ -464,6 +464,8 @@ class SemanticChecker:
                     self._check_sync_clause(name, (*path, i), clause)
 
     def _check_sync_clause(self, name: Any, cpath: Path, clause: dict[Any, Any]) -> None:
+        if self._check_relay_clause(cpath, clause):
+            return
         at, partner = clause.get("at"), clause.get("with")
         metres, hops, of = clause.get("within"), clause.get("within_hops"), clause.get("of")
         ranged = metres is not None or hops is not None
@@ -498,7 +500,8 @@ class SemanticChecker:
             self.error(
                 cpath,
                 "a clause needs at: REGION, with: AGENT or a range link "
-                "(within: X or within_hops: N, with of: AGENT)",
+                "(within: X or within_hops: N, with of: AGENT), or relay: {within: X} "
+                "(or {within_hops: N})",
             )
         self.region_ref((*cpath, "at"), at)
         for key, other in (("with", partner), ("of", of)):
@@ -507,6 +510,45 @@ class SemanticChecker:
                 self.error((*cpath, key), f"an agent is {what}")
             else:
                 self.agent_ref((*cpath, key), other)
+
+    def _check_relay_clause(self, cpath: Path, clause: dict[Any, Any]) -> bool:
+        """The checks of a relay clause (``relay``, ``ground``, ``max_relays``); whether the
+        clause's other checks are to be left out (it is a relay, or nothing but relay keys)."""
+        relay, ground, most = clause.get("relay"), clause.get("ground"), clause.get("max_relays")
+        others = [
+            k for k in ("at", "with", "within", "within_hops", "of") if clause.get(k) is not None
+        ]
+        if relay is None:
+            extra = [k for k, v in (("ground", ground), ("max_relays", most)) if v is not None]
+            if not extra:
+                return False
+            if not others:
+                self.error(
+                    cpath,
+                    f"{extra[0]}: belongs to a relay: add relay: {{within: X}} (metres) "
+                    "or relay: {within_hops: N}",
+                )
+                return True
+            for key in extra:
+                self.error(
+                    (*cpath, key), "belongs to a relay clause; at, with and range links take none"
+                )
+            return False
+        if others:
+            self.error(
+                cpath,
+                "a clause has exactly one of at, with, a range link or a relay, not relay and "
+                f"{others[0]} (write two clauses)",
+            )
+        rpath: Path = (*cpath, "relay")
+        if isinstance(relay, dict):
+            metres, hops = relay.get("within"), relay.get("within_hops")
+            if metres is not None and hops is not None:
+                self.error(rpath, "a relay has one of within (metres) or within_hops, not both")
+            elif metres is None and hops is None and self.ok(rpath):
+                self.error(rpath, "a relay needs within: X (metres) or within_hops: N")
+        self.region_ref((*cpath, "ground"), ground)
+        return True
 
     def _site(self, path: Path, site: Any, step: int, ids: dict[str, tuple[int, Path]]) -> None:
         if not isinstance(site, dict):

@@ -238,7 +238,11 @@ MAX_RANGE = 2 * MAX_COORDINATE
 of an accepted graph are farther apart (at most 2·10^9·√2; beyond 2·10^9 a range is a
 mistake rather than a link)."""
 
-_SYNC_KEYS = ("at", "with", "within", "within_hops", "of")
+_SYNC_KEYS = ("at", "with", "within", "within_hops", "of", "relay", "ground", "max_relays")
+
+MAX_RELAYS = 10_000
+"""Largest ``max_relays`` of a relay clause: a chain never needs more relays than there are
+agents, so any larger bound would mean the same as no bound."""
 
 
 def _given(key: str) -> dict[str, Any]:
@@ -246,19 +250,46 @@ def _given(key: str) -> dict[str, Any]:
     return {"required": [key], "properties": {key: {"not": {"type": "null"}}}}
 
 
-def _only(*keys: str) -> dict[str, Any]:
-    """A JSON Schema branch of a sync clause: these keys are given and the other clause keys
-    are not."""
-    others = [_given(k) for k in _SYNC_KEYS if k not in keys]
+def _only(*keys: str, optional: tuple[str, ...] = (), among: tuple[str, ...] = _SYNC_KEYS) -> Any:
+    """A JSON Schema branch of a clause: these keys are given, the ``optional`` ones may be,
+    and the other keys of ``among`` are not."""
+    others = [_given(k) for k in among if k not in keys and k not in optional]
     return {"allOf": [_given(k) for k in keys], "not": {"anyOf": others}}
 
 
 Metres = Annotated[float, Field(ge=0, le=MAX_RANGE), BeforeValidator(_check_number(0, MAX_RANGE))]
+Hops = Annotated[int, Field(ge=0, le=MAX_RADIUS)]
+
+
+class RelaySpec(_Strict):
+    """The range of every link of a relay chain: exactly one of ``within`` (metres) and
+    ``within_hops`` (hops)."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "oneOf": [
+                _only("within", among=("within", "within_hops")),
+                _only("within_hops", among=("within", "within_hops")),
+            ]
+        }
+    )
+
+    within: Metres | None = Field(
+        None,
+        description="Two agents are linked when the Euclidean distance between their node "
+        f"coordinates is at most this (metres, the coordinates' unit), 0..{MAX_RANGE}.",
+    )
+    within_hops: Hops | None = Field(
+        None,
+        description="Two agents are linked when the shortest path between their nodes (on the "
+        f"whole graph) has at most this many edges, 0..{MAX_RADIUS}.",
+    )
 
 
 class SyncClauseSpec(_Strict):
-    """One disjunct of a sync rule: exactly one of ``at`` (a region), ``with`` (an agent), or a
-    range link ``within`` (metres) / ``within_hops`` (hops) with ``of`` (an agent)."""
+    """One disjunct of a sync rule: exactly one of ``at`` (a region), ``with`` (an agent), a
+    range link ``within`` (metres) / ``within_hops`` (hops) with ``of`` (an agent), or a relay
+    ``relay`` (with optional ``ground`` and ``max_relays``)."""
 
     model_config = ConfigDict(
         json_schema_extra={
@@ -267,6 +298,7 @@ class SyncClauseSpec(_Strict):
                 _only("with"),
                 _only("within", "of"),
                 _only("within_hops", "of"),
+                _only("relay", optional=("ground", "max_relays")),
             ]
         }
     )
@@ -281,13 +313,27 @@ class SyncClauseSpec(_Strict):
         f"node coordinates is at most this (metres, the coordinates' unit), 0..{MAX_RANGE}; "
         "needs of.",
     )
-    within_hops: Annotated[int, Field(ge=0, le=MAX_RADIUS)] | None = Field(
+    within_hops: Hops | None = Field(
         None,
         description="Range link: in sync when the shortest path between the two agents' nodes "
         f"(on the whole graph) has at most this many edges, 0..{MAX_RADIUS}; needs of.",
     )
     of: Name | None = Field(
         None, description="The other agent of a range link (within or within_hops)."
+    )
+    relay: RelaySpec | None = Field(
+        None,
+        description="Relay: in sync when a chain of agents, each link within this range, joins "
+        "the agent to a grounded agent (always in sync, or within range of ground).",
+    )
+    ground: Name | None = Field(
+        None,
+        description="Relay only: an agent within range of a node of this region is grounded.",
+    )
+    max_relays: Annotated[int, Field(ge=0, le=MAX_RELAYS)] | None = Field(
+        None,
+        description=f"Relay only: at most this many agents between the agent and a grounded "
+        f"agent, 0..{MAX_RELAYS}; default: any number.",
     )
 
 

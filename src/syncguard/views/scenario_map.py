@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from syncguard.model import Mission
-from syncguard.model.sync import AtRegion, InRange, WithAgent
+from syncguard.model.sync import AtRegion, InRange, Relay, WithAgent
 from syncguard.views.dot import attr_list, check_target, html_text, quote, write_graph
 
 REGION_COLOURS = (
@@ -308,6 +308,17 @@ def _legend(
         rows.append(
             f'<TR><TD><FONT COLOR="{SYNC}">- - -</FONT></TD><TD ALIGN="LEFT">range link (dashed): '
             f"{html_text('; '.join(links))}</TD></TR>"
+        )
+    relays = [
+        f"{agent} {c.describe()}"
+        for agent, rule in mission.sync.items()
+        for c in rule
+        if isinstance(c, Relay)
+    ]
+    if relays:
+        rows.append(
+            f'<TR><TD> </TD><TD ALIGN="LEFT">in sync through relays: '
+            f"{html_text('; '.join(relays))}</TD></TR>"
         )
     linked = [a for a in mission.agent_names if mission.always_in_sync(a)]
     if linked:

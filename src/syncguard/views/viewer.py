@@ -22,7 +22,7 @@ from importlib import resources
 from typing import Any
 
 from syncguard.model import Mission
-from syncguard.model.sync import AtRegion, InRange, WithAgent
+from syncguard.model.sync import AtRegion, InRange, Relay, WithAgent
 from syncguard.verifier.trace import RunRecord, Trace
 from syncguard.verifier.verdict import Violation
 
@@ -104,6 +104,7 @@ def map_data(mission: Mission | None, steps: list[dict[str, Any]]) -> dict[str, 
         regions: list[str] = []
         with_agents: list[str] = []
         ranges: list[dict[str, Any]] = []
+        relays: list[dict[str, Any]] = []
         for rule in rules:
             if isinstance(rule, AtRegion):
                 nodes_at |= set(rule.nodes)
@@ -119,9 +120,21 @@ def map_data(mission: Mission | None, steps: list[dict[str, Any]]) -> dict[str, 
                         "text": rule.describe(),
                     }
                 )
+            elif isinstance(rule, Relay):
+                relays.append(
+                    {
+                        "metres": rule.metres,
+                        "hops": rule.hops,
+                        "ground": rule.ground_name,
+                        "max_relays": rule.max_relays,
+                        "text": rule.describe(),
+                    }
+                )
         sync[agent] = {"nodes": sorted(nodes_at), "regions": regions, "with": with_agents}
         if ranges:  # range links (within / within_hops): only where the scenario has some
             sync[agent]["range"] = ranges
+        if relays:  # relay clauses: likewise
+            sync[agent]["relay"] = relays
     sites = [
         {
             "id": s.id,
