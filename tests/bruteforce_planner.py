@@ -152,14 +152,26 @@ class Model:
                 return True
         return False
 
-    def site_mask(self, sites: list[tuple[frozenset[str], frozenset[str] | None]], joint: Joint):
+    def site_mask(
+        self, sites: list[tuple[frozenset[str], frozenset[str] | None, int]], joint: Joint
+    ):
+        """The sites ``joint`` satisfies: at least ``count`` agents of the kinds on the nodes."""
         mask = 0
-        for b, (nodes, kinds) in enumerate(sites):
-            for spec, (node, _) in zip(self.specs, joint, strict=True):
-                if node in nodes and (kinds is None or spec.kind in kinds):
-                    mask |= 1 << b
-                    break
+        for b, (nodes, kinds, count) in enumerate(sites):
+            if _on_site(self.specs, joint, nodes, kinds) >= count:
+                mask |= 1 << b
         return mask
+
+
+def _on_site(
+    specs: list[_AgentSpec], joint: Joint, nodes: frozenset[str], kinds: frozenset[str] | None
+) -> int:
+    """How many agents of ``joint`` (of ``kinds``, if given) stand on ``nodes``."""
+    return sum(
+        1
+        for spec, (node, _) in zip(specs, joint, strict=True)
+        if node in nodes and (kinds is None or spec.kind in kinds)
+    )
 
 
 _MODELS: dict[int, tuple[Mission, Model]] = {}
@@ -244,7 +256,8 @@ def brute_force(problem: PlanningProblem) -> Answer:
         return Answer(False, None, None, explored)
 
     sites = [
-        (frozenset(s.nodes), None if s.kinds is None else frozenset(s.kinds)) for s in problem.sites
+        (frozenset(s.nodes), None if s.kinds is None else frozenset(s.kinds), s.count)
+        for s in problem.sites
     ]
     full = (1 << len(sites)) - 1
     best_makespan: int | None = None
@@ -303,10 +316,7 @@ def plan_cost(problem: PlanningProblem, plan: JointPlan) -> tuple[int, int]:
     for s in problem.sites:
         first = None
         for t, joint in enumerate(joints, start=problem.step):
-            if any(
-                node in s.nodes and (s.kinds is None or spec.kind in s.kinds)
-                for spec, (node, _) in zip(model.specs, joint, strict=True)
-            ):
+            if _on_site(model.specs, joint, s.nodes, s.kinds) >= s.count:
                 first = t
                 break
         assert first is not None, f"site {s.id} is never visited"
@@ -354,7 +364,8 @@ def all_plans(problem: PlanningProblem, limit: int = 20_000) -> list[list[Joint]
         return all(model.in_sync(i, joint) for i in psi.get(t, ()))
 
     sites = [
-        (frozenset(s.nodes), None if s.kinds is None else frozenset(s.kinds)) for s in problem.sites
+        (frozenset(s.nodes), None if s.kinds is None else frozenset(s.kinds), s.count)
+        for s in problem.sites
     ]
     full = (1 << len(sites)) - 1
     start = to_joint(problem.start)
@@ -417,10 +428,7 @@ def joints_cost(problem: PlanningProblem, joints: list[Joint]) -> tuple[int, int
             next(
                 t
                 for t, joint in enumerate(joints, start=problem.step)
-                if any(
-                    node in s.nodes and (s.kinds is None or spec.kind in s.kinds)
-                    for spec, (node, _) in zip(model.specs, joint, strict=True)
-                )
+                if _on_site(model.specs, joint, s.nodes, s.kinds) >= s.count
             )
         )
     return max(visits, default=problem.step), energy

@@ -626,6 +626,17 @@ def on_site(mission: Mission, agent: str, node: str, site_id: str) -> bool:
     return node in site.nodes and (site.kinds is None or kind in site.kinds)
 
 
+def enough_on(mission: Mission, nodes: Sequence[str], site_id: str, skip: Sequence[str] = ()):
+    """Whether the joint ``nodes`` (one per agent; agents in ``skip`` left out) have as many
+    allowed agents on ``site_id`` as its ``count`` (a collaborative site; 1 otherwise)."""
+    on = [
+        a
+        for a, node in zip(mission.agent_names, nodes, strict=True)
+        if a not in skip and on_site(mission, a, node, site_id)
+    ]
+    return len(on) >= mission.site(site_id).count
+
+
 def k_prime(
     mission: Mission, plan: JointPlan, agent: str, f: int, ks: int, sites: Sequence[str]
 ) -> tuple[int, str] | None:
@@ -633,7 +644,8 @@ def k_prime(
     for k in range(ks, f - 1, -1):
         node = joint_at(plan, k)[i].node
         for site_id in sites:
-            if on_site(mission, agent, node, site_id):
+            joint = [x.node for x in joint_at(plan, k)]
+            if on_site(mission, agent, node, site_id) and enough_on(mission, joint, site_id):
                 return k, site_id
     return None
 
@@ -685,10 +697,9 @@ def all_visited(mission: Mission, records: Sequence[StepRecord], f: int, sites: 
     for site_id in sites:
         seen = False
         for rec in records[f:]:
-            for i, agent in enumerate(mission.agent_names):
-                node = rec.realized[i].node
-                if on_site(mission, agent, node, site_id) and not lost_by(records, agent, rec.step):
-                    seen = True
+            lost = [a for a in mission.agent_names if lost_by(records, a, rec.step)]
+            if enough_on(mission, [x.node for x in rec.realized], site_id, lost):
+                seen = True
         if not seen:
             missing.append(site_id)
     return missing
@@ -800,6 +811,8 @@ def judge_run(
             return "excluded", "Lemma 2 hypothesis"
         node = records[kpr].realized[i].node
         ok = on_site(mission, agent, node, site_id) and not lost_by(records, agent, kpr)
+        lost = [a for a in mission.agent_names if lost_by(records, a, kpr)]
+        ok = ok and enough_on(mission, [x.node for x in records[kpr].realized], site_id, lost)
         if ok and not mission.site_active(site_id, kpr):
             notes.append(f"satisfaction: {site_id} stood on at k'={kpr} but no longer active")
         return ("ok", "") if ok else ("fail", f"{agent} not on {site_id} at k'={kpr}")

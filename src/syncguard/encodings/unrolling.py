@@ -233,11 +233,13 @@ class Unrolling:
                 (
                     t
                     for t in range(self.first, self.horizon + 1)
-                    if any(
-                        nodes.intersection(self._dom(i, t))
+                    if sum(
+                        1
                         for i, agent in enumerate(m.agents)
-                        if site.kinds is None or agent.kind in site.kinds
+                        if (site.kinds is None or agent.kind in site.kinds)
+                        and nodes.intersection(self._dom(i, t))
                     )
+                    >= site.count
                 ),
                 None,
             )
@@ -374,6 +376,11 @@ class Unrolling:
             nodes = {g.index(v) for v in site.nodes}
             steps: list[tuple[int, str]] = []
             for t in range(self.first, self.horizon + 1):
+                if site.count > 1:
+                    a = self._collaborative(n, site.count, nodes, t)
+                    if a is not None:
+                        steps.append((t, a))
+                    continue
                 lits = [
                     f"p{i}_{t}_{v}"
                     for i, agent in enumerate(m.agents)
@@ -403,6 +410,36 @@ class Unrolling:
             else:
                 out.append(_clause([f"(not {guard})", *(a for _, a in steps)]))
             self.site_guards.append(guard)
+
+    def _collaborative(self, n: int, count: int, nodes: set[int], t: int) -> str | None:
+        """``a{n}_{t}`` for site ``n`` of count ``count`` > 1: at step ``t`` at least
+        ``count`` distinct allowed agents are on its ``nodes`` — per agent a literal
+        ``b{n}_{t}_{i}`` (the agent is on one of the nodes), and ``a`` implies at least
+        ``count`` of them (a guarded ``pbge``, which both back ends read). ``None`` if fewer
+        than ``count`` agents can be there at ``t``."""
+        m = self.problem.mission
+        site = self.problem.sites[n]
+        out = self._lines
+        per_agent: list[tuple[int, list[str]]] = []
+        for i, agent in enumerate(m.agents):
+            if site.kinds is not None and agent.kind not in site.kinds:
+                continue
+            lits = [f"p{i}_{t}_{v}" for v in self._dom(i, t) if v in nodes]
+            if lits:
+                per_agent.append((i, lits))
+        if len(per_agent) < count:
+            return None
+        a = f"a{n}_{t}"
+        out.append(f"(declare-const {a} Bool)")
+        bs = []
+        for i, lits in per_agent:
+            b = f"b{n}_{t}_{i}"
+            out.append(f"(declare-const {b} Bool)")
+            out.append(_clause([f"(not {b})", *lits]))
+            bs.append(b)
+        ones = " ".join("1" for _ in bs)
+        out.append(f"(assert (=> {a} ((_ pbge {count} {ones}) {' '.join(bs)})))")
+        return a
 
     def _frozen(self) -> None:
         p = self.problem

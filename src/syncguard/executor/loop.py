@@ -644,11 +644,15 @@ class Executor:
 
     def _visits(self, k: int, joint: JointState, lost: frozenset[str]) -> tuple[Visit, ...]:
         m = self.mission
-        out = []
+        out: list[Visit] = []
         for site in m.sites_at(k):
-            for agent, x in zip(m.agents, joint, strict=True):
-                if agent.name not in lost and site.satisfied_by(agent.kind, x.node):
-                    out.append((k, agent.name, site.id))
+            here = [
+                agent.name
+                for agent, x in zip(m.agents, joint, strict=True)
+                if agent.name not in lost and site.satisfied_by(agent.kind, x.node)
+            ]
+            if len(here) >= site.count:  # a collaborative site: all of them together
+                out.extend((k, name, site.id) for name in here)
         return tuple(out)
 
     def _sites_of(
@@ -686,9 +690,20 @@ class Executor:
             for t in range(max(last_sync[i] + 1, belief.start), min(k, belief.end + 1)):
                 node = belief.at(t).node
                 for site in m.sites_at(t):
-                    if site.satisfied_by(agent.kind, node):
+                    if site.satisfied_by(agent.kind, node) and (
+                        site.count == 1 or self._believed_together(site, beliefs, t)
+                    ):
                         out.add(site.id)
         return frozenset(out)
+
+    def _believed_together(self, site: TaskSite, beliefs: list[AgentPlan | None], t: int) -> bool:
+        """Whether the planner's beliefs at step ``t`` put as many agents on the collaborative
+        ``site`` as its count (agents whose belief does not cover ``t`` are not counted)."""
+        return site.satisfied_at(
+            (agent.kind, belief.at(t).node)
+            for agent, belief in zip(self.mission.agents, beliefs, strict=True)
+            if belief is not None and belief.covers(t)
+        )
 
 
 def task_time_of(mission: Mission, visits: Iterable[Visit]) -> int | None:

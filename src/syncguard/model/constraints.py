@@ -87,14 +87,14 @@ class PlanningProblem:
 
 
 def first_visits(mission: Mission, plan: JointPlan, sites: tuple[TaskSite, ...]) -> dict[str, int]:
-    """For each site, the first step of ``plan`` at which an allowed agent stands on it."""
+    """For each site, the first step of ``plan`` at which allowed agents stand on it (as many
+    as its ``count``)."""
     out: dict[str, int] = {}
     for site in sites:
         for k in range(plan.start, plan.end + 1):
             joint = plan.at(k)
-            if any(
-                site.satisfied_by(a.kind, x.node)
-                for a, x in zip(mission.agents, joint, strict=True)
+            if site.satisfied_at(
+                (a.kind, x.node) for a, x in zip(mission.agents, joint, strict=True)
             ):
                 out[site.id] = k
                 break

@@ -9,6 +9,7 @@ it finds is a proof that the group alone cannot be met:
 
 - a site: no agent of its kinds, no such agent may enter its nodes, none is connected to it,
   the nearest one is more hops away than steps remain, or each one in range runs out of energy;
+  a collaborative site (``count`` k > 1): fewer than k agents pass one of those checks;
 - a sync requirement: the agent can reach none of its sync regions or partners in time;
 - an empty conflict (the start state itself admits no trajectory): an agent runs out of energy.
 
@@ -112,6 +113,8 @@ def why_alone(problem: PlanningProblem, group: Group) -> str | None:
 
 
 def _site_reason(problem: PlanningProblem, site: TaskSite) -> str | None:
+    if site.count > 1:
+        return _collaborative_reason(problem, site)
     m = problem.mission
     g = m.graph
     left = m.horizon - problem.step
@@ -149,6 +152,44 @@ def _site_reason(problem: PlanningProblem, site: TaskSite) -> str | None:
         others = "the other agent" if rest == 1 else f"the {rest} other agents"
         short.append(f"{others} that may visit it are more than {_count(left, 'hop')} away")
     return "; ".join(short)
+
+
+def _collaborative_reason(problem: PlanningProblem, site: TaskSite) -> str | None:
+    """Why fewer than ``site.count`` agents can be on the collaborative ``site`` together:
+    too few of its kinds, allowed on its nodes, connected to them, within reach before the
+    horizon, or with the energy to get there. The checks look at each agent alone (at some
+    step), so ``None`` does not mean that the agents can be there at one same step."""
+    m = problem.mission
+    g = m.graph
+    left = m.horizon - problem.step
+    need = site.count
+    nodes = _nodes(g, site.nodes)
+    of_kind = [i for i, a in enumerate(m.agents) if site.kinds is None or a.kind in site.kinds]
+    who = "agents" if site.kinds is None else f"agents of kind {_or(sorted(site.kinds))}"
+    head = f"it needs {need} {who} on its nodes ({nodes}) at one step"
+    if len(of_kind) < need:
+        return f"{head}, and the team has {len(of_kind)}"
+    allowed = [i for i in of_kind if site.nodes & m.agents[i].nodes]
+    if len(allowed) < need:
+        return f"{head}, and {_only(len(allowed))} may enter them"
+    hops = {i: _hops(g, m.agents[i].nodes, problem.start[i].node, site.nodes) for i in allowed}
+    connected = [i for i in allowed if hops[i] is not None]
+    if len(connected) < need:
+        return f"{head}, and {_only(len(connected))} can reach them"
+    in_range = [i for i in connected if _le(hops[i], left)]
+    if len(in_range) < need:
+        return (
+            f"{head}, and {_only(len(in_range))} can reach them within "
+            f"{_count(left, 'hop')}; {_left(problem)}"
+        )
+    able = [i for i in in_range if _short_of_energy(problem, i, site, hops[i]) is None]
+    if len(able) < need:
+        return f"{head}, and {_only(len(able))} can get there with the energy they have"
+    return None
+
+
+def _only(n: int) -> str:
+    return "no agent" if n == 0 else f"only {_count(n, 'agent')}"
 
 
 def _short_of_energy(

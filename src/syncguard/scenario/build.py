@@ -81,7 +81,7 @@ def build_agent(name: str, spec: AgentSpec, graph: Graph) -> Agent:
 
 def _site(spec: TaskSpec) -> TaskSite:
     kinds = frozenset(spec.kinds) if spec.kinds is not None else None
-    return TaskSite(spec.id, frozenset(spec.at), kinds)
+    return TaskSite(spec.id, frozenset(spec.at), kinds, spec.count)
 
 
 def build_distribution(spec: RadiusDistributionSpec | LossDistributionSpec) -> Distribution:

@@ -125,6 +125,7 @@ class SemanticChecker:
         self.agent_energy: dict[str, bool] = {}
         self.kinds: list[str] = []  # the agents' kinds, in scenario order, once each
         self.kind_energy: dict[str, bool] = {}  # whether some agent of the kind may have energy
+        self.kind_agents: dict[str, int] = {}  # how many agents have the kind
         self.kinds_complete = False  # every agent's kind is known (so others are unknown)
         self.budget = Budget()
         self._suggesters: dict[str, Suggester] = {}
@@ -365,6 +366,7 @@ class SemanticChecker:
         if kind not in self.kind_energy:
             self.kinds.append(kind)
             self.kind_energy[kind] = False
+        self.kind_agents[kind] = self.kind_agents.get(kind, 0) + 1
         if spec.get("energy") is not None:
             self.kind_energy[kind] = True
 
@@ -564,6 +566,33 @@ class SemanticChecker:
         if isinstance(at, list):
             for j, node in enumerate(at):
                 self.node_ref((*path, "at", j), node)
+        self._site_count(path, site)
+
+    def _site_count(self, path: Path, site: dict[Any, Any]) -> None:
+        """A collaborative site's ``count`` is at most the number of agents that may satisfy
+        it (the agents of its kinds, or every agent)."""
+        count = site.get("count")
+        if not (is_int(count) and count > 1 and self.ok((*path, "count"))):
+            return
+        kinds = site.get("kinds")
+        if kinds is None:
+            available = len(self.agent_names)
+            who = "agent" if available == 1 else "agents"
+            where = f"the team has {available} {who}"
+        elif isinstance(kinds, list) and self.ok((*path, "kinds")) and self.kinds_complete:
+            names = sorted({k for k in kinds if isinstance(k, str)})
+            available = sum(self.kind_agents.get(k, 0) for k in names)
+            shown = ", ".join(repr(k) for k in names)
+            who = "agent" if available == 1 else "agents"
+            kind = "kind" if len(names) == 1 else "kinds"
+            where = f"the team has {available} {who} of {kind} {shown}"
+        else:
+            return
+        if count > available:
+            self.error(
+                (*path, "count"),
+                f"count {count} needs {count} distinct agents on the site at one step, but {where}",
+            )
 
     def check_tasks(self) -> None:
         ids: dict[str, tuple[int, Path]] = {}

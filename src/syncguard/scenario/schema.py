@@ -338,12 +338,20 @@ class SyncClauseSpec(_Strict):
 
 
 class TaskSpec(_Strict):
-    """A task site: visited once by an agent standing on one of its nodes."""
+    """A task site: visited once by an agent on one of its nodes (count k: k agents, one step)."""
 
     id: Name = Field(description="Unique site id (across tasks and task_updates).")
     at: Annotated[list[Name], Field(min_length=1)] = Field(description="Node names of the site.")
     kinds: Annotated[list[Name], Field(min_length=1)] | None = Field(
         None, description="Only agents of these kinds satisfy it; default: any agent."
+    )
+    count: PosInt = Field(
+        1,
+        description=(
+            "A collaborative site: satisfied at a step when at least this many distinct agents "
+            "(of its kinds, if given) are on its nodes at that step; at most the number of "
+            "such agents; default 1."
+        ),
     )
 
 

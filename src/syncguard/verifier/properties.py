@@ -59,12 +59,20 @@ def last_site_step(
     mission: Mission, plan: JointPlan, agent: str, first: int, last: int, sites: tuple[str, ...]
 ) -> tuple[int, str] | None:
     """``(k'_i, X̂')``: the last step in ``[first, last]`` at which ``plan`` puts ``agent`` on a
-    site of ``sites`` (an allowed kind), and that site (the first listed on a tie)."""
+    site of ``sites`` (an allowed kind), and that site (the first listed on a tie). A
+    collaborative site (count k > 1) counts only at a step where the plan has k allowed
+    agents on it, ``agent`` among them."""
     spec = mission.agent(agent)
     for k in range(last, first - 1, -1):
         node = plan.project(agent).at(k).node
         for site_id in sites:
-            if mission.site(site_id).satisfied_by(spec.kind, node):
+            site = mission.site(site_id)
+            if site.satisfied_by(spec.kind, node) and (
+                site.count == 1
+                or site.satisfied_at(
+                    (a.kind, x.node) for a, x in zip(mission.agents, plan.at(k), strict=True)
+                )
+            ):
                 return k, site_id
     return None
 
@@ -126,13 +134,16 @@ def _visited(
     mission: Mission, records: Sequence[StepRecord], site_id: str, first: int
 ) -> int | None:
     """First step ``>= first`` at which a (not lost) allowed agent's realized node is on the
-    site."""
+    site (for a collaborative site: as many such agents as its count, at that one step)."""
     site = mission.site(site_id)
     for r in records[first:]:
         out = _out_at(records, r.step)
-        for agent, x in zip(mission.agents, r.realized, strict=True):
-            if agent.name not in out and site.satisfied_by(agent.kind, x.node):
-                return r.step
+        if site.satisfied_at(
+            (agent.kind, x.node)
+            for agent, x in zip(mission.agents, r.realized, strict=True)
+            if agent.name not in out
+        ):
+            return r.step
     return None
 
 
@@ -217,10 +228,21 @@ def _judge_satisfaction(
         return PENDING
     x = records[k_prime].realized[mission.index(agent)]
     spec_a = mission.agent(agent)
-    if not _lost_at(records, agent, k_prime) and mission.site(site_id).satisfied_by(
-        spec_a.kind, x.node
-    ):
-        return Judgement("satisfied", decided_at=k_prime)
+    site = mission.site(site_id)
+    if not _lost_at(records, agent, k_prime) and site.satisfied_by(spec_a.kind, x.node):
+        if (
+            site.count == 1
+            or _visited(mission, records[: k_prime + 1], site_id, k_prime) == k_prime
+        ):
+            return Judgement("satisfied", decided_at=k_prime)
+        return Judgement(
+            "counterexample",
+            f"{agent} is on {site_id} at k' = {k_prime} but fewer than {site.count} agents "
+            "are (a collaborative site)",
+            step=k_prime,
+            agent=agent,
+            decided_at=k_prime,
+        )
     return Judgement(
         "counterexample",
         f"{agent} does not satisfy {site_id} at k' = {k_prime} (it is at {x})",
@@ -302,10 +324,12 @@ def _visited_sites(
     for r in records:
         if r.step >= first and len(done) < len(left):
             out = lost_before | {a.agent for a in r.lost if a.agent and a.agent not in r.synced}
-            for agent, x in zip(mission.agents, r.realized, strict=True):
-                if agent.name in out:
-                    continue
-                done.update(s.id for s in left if s.satisfied_by(agent.kind, x.node))
+            here = [
+                (agent.kind, x.node)
+                for agent, x in zip(mission.agents, r.realized, strict=True)
+                if agent.name not in out
+            ]
+            done.update(s.id for s in left if s.satisfied_at(here))
         lost_before.update(a.agent for a in r.lost if a.agent)
     return tuple(s for s in sites if s in done)
 

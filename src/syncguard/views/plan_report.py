@@ -34,12 +34,15 @@ def plan_summary(mission: Mission, plan: JointPlan, problem: PlanningProblem) ->
     for site_id, k in visits.items():
         site = mission.site(site_id)
         joint = plan.at(k)
-        agent = next(
+        agents = [
             a.name
             for a, x in zip(mission.agents, joint, strict=True)
             if site.satisfied_by(a.kind, x.node)
-        )
-        by_whom[site_id] = {"agent": agent, "step": k}
+        ]
+        entry: dict[str, object] = {"agent": agents[0], "step": k}
+        if site.count > 1:  # a collaborative site: every agent on it at that step
+            entry["agents"] = agents
+        by_whom[site_id] = entry
     return {"sync_steps": sync, "sites": by_whom}
 
 
@@ -91,7 +94,7 @@ def _solution_text(
         ),
         "sites:",
         *(
-            f"  {site_id}: {v['agent']} at step {v['step']}"
+            f"  {site_id}: {', '.join(v.get('agents', [v['agent']]))} at step {v['step']}"
             for site_id, v in summary["sites"].items()
         ),
         f"solver: {stats.solver_calls} calls, build {stats.build_seconds:.2f} s, "

@@ -101,7 +101,10 @@ class _Marks:
             for node in site.nodes:
                 site_of.setdefault(node, []).append(site.id)
             added = mission.site_added_at(site.id)
-            text = f"{site.id} [{_kinds(site.kinds)}]" + (f" from step {added}" if added else "")
+            together = f"; {site.count} together" if site.count > 1 else ""
+            text = f"{site.id} [{_kinds(site.kinds)}{together}]" + (
+                f" from step {added}" if added else ""
+            )
             site_label.setdefault(_middle(site.nodes, order), []).append(text)
         return cls(
             regions=dict(graph.regions),

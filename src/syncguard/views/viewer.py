@@ -135,7 +135,7 @@ def map_data(mission: Mission | None, steps: list[dict[str, Any]]) -> dict[str, 
             sync[agent]["range"] = ranges
         if relays:  # relay clauses: likewise
             sync[agent]["relay"] = relays
-    sites = [
+    sites: list[dict[str, Any]] = [
         {
             "id": s.id,
             "nodes": sorted(s.nodes),
@@ -143,6 +143,9 @@ def map_data(mission: Mission | None, steps: list[dict[str, Any]]) -> dict[str, 
         }
         for s in mission.all_sites
     ]
+    for entry, s in zip(sites, mission.all_sites, strict=True):
+        if s.count > 1:  # a collaborative site (the key only then: older data stays the same)
+            entry["count"] = s.count
     return {
         "layout": layout,
         "note": None if layout == "coords" else "the scenario has no coordinates: layout drawn",

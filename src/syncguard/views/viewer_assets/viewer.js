@@ -256,7 +256,7 @@
         const c = el("circle", { cx: p[0], cy: p[1], r: 0.27 * U, fill: status === "confirmed" ? SITE.confirmed : "none",
           "fill-opacity": 0.16, stroke: SITE[status], "stroke-width": (status === "open" ? 0.07 : 0.045) * U }, g);
         if (status === "inactive") c.setAttribute("stroke-dasharray", 0.08 * U + " " + 0.08 * U);
-        title(c, "site " + s.id + ": " + status + (s.kinds ? " (by " + s.kinds.join(", ") + ")" : ""));
+        title(c, "site " + s.id + ": " + status + (s.kinds ? " (by " + s.kinds.join(", ") + ")" : "") + (s.count ? " (" + s.count + " agents together)" : ""));
       });
       if (pts.length) {
         const cx = pts.reduce((a, p) => a + p[0], 0) / pts.length;
