@@ -81,6 +81,8 @@ E2 = EXAMPLES / "e2_rendezvous_alg1.yaml"
 E3 = EXAMPLES / "e3_no_energy.yaml"
 DESIGN = EXAMPLES / "design_fig2_demo.yaml"
 FIG2 = ROOT / "case_studies" / "fig2_demo" / "scenario.yaml"
+GUST = ROOT / "tests" / "data" / "estimate" / "gust_once.yaml"
+FIG2_RANDOM = ROOT / "case_studies" / "fig2_demo" / "random.yaml"
 TRACE_SOURCES = (*sorted(EXAMPLES.glob("*.yaml")), FIG2)
 
 SEED = 20240612
@@ -1110,6 +1112,7 @@ SPECS: dict[tuple[str, ...], CommandSpec] = {
     ("verify",): CommandSpec([E1, E2, E3], ["--timeout", "2", "--jobs", "1", "--no-cache"]),
     ("render",): CommandSpec([E1, FIG2], []),
     ("sweep",): CommandSpec([E1, FIG2], ["--seeds", "1", "--levels", "0,0.5", "--jobs", "1"]),
+    ("estimate",): CommandSpec([GUST, FIG2_RANDOM], ["--runs", "20", "--jobs", "1", "--no-cache"]),
     ("schema",): CommandSpec([], []),
     ("cache", "info"): CommandSpec([], ["--cache", "cache"]),
     ("cache", "clear"): CommandSpec([], ["--cache", "cache"]),
@@ -1251,6 +1254,11 @@ GRID: list[tuple[tuple[str, ...], str, list[str]]] = [
     (("sweep",), "--seeds", [str(E1)]),
     (("sweep",), "--first-seed", [str(E1)]),
     (("sweep",), "--jobs", [str(E1)]),
+    (("estimate",), "--runs", [str(GUST)]),
+    (("estimate",), "--width", [str(GUST)]),
+    (("estimate",), "--at-least", [str(GUST)]),
+    (("estimate",), "--confidence", [str(GUST)]),
+    (("estimate",), "--seed", [str(GUST)]),
     (("trace", "show"), "--steps", ["TRACE"]),
 ]
 GRID_CASES = [
@@ -1283,6 +1291,7 @@ OUTPUT_OPTIONS: list[tuple[tuple[str, ...], list[str], str, str]] = [
     (("simulate",), [str(E3)], "--out", ".json"),
     (("sweep",), [str(E1)], "--csv", ".csv"),
     (("sweep",), [str(E1)], "--png", ".png"),
+    (("estimate",), [str(GUST)], "--csv", ".csv"),
     (("render",), [str(E1)], "-o", ".svg"),
     (("render",), [str(E1)], "-o", ".dot"),
     (("trace", "render"), ["TRACE"], "-o", ".html"),
@@ -1375,8 +1384,9 @@ SIGNAL_TARGETS: dict[str, list[str]] = {
         str(FIG2),
         *["--random-disturbances", "0.5", "--seed", "3", "--out", "OUT/r.json"],
     ],
+    "estimate": ["estimate", str(FIG2_RANDOM), "--jobs", "2", "--csv", "OUT/e.csv"],
 }
-NORMAL_EXIT = {"verify-e1": 0, "verify-fig2": 0, "sweep": 0, "simulate": 0}
+NORMAL_EXIT = {"verify-e1": 0, "verify-fig2": 0, "sweep": 0, "simulate": 0, "estimate": 0}
 SIGNALS = {"SIGINT": (signal.SIGINT, 130), "SIGTERM": (signal.SIGTERM, 143)}
 SIGNAL_CASES = [(t, s, d) for t in SIGNAL_TARGETS for s in SIGNALS for d in range(SIGNAL_DELAYS)]
 
