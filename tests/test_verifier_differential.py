@@ -9,7 +9,10 @@ verdict's trace must replay: 500 scenarios, 3000 property checks.
 from __future__ import annotations
 
 import hashlib
+import math
 import sys
+from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,9 +28,11 @@ from syncguard.model import (
     Energy,
     Envelope,
     Graph,
+    InRange,
     Mission,
     PlannerConfig,
     Recharge,
+    Relay,
     SyncClause,
     TaskSite,
     TaskUpdate,
@@ -57,15 +62,47 @@ def _connected_subset(data: st.DataObject, adjacent: dict[str, set[str]], start:
     return frozenset(reached)
 
 
+METRES = (0.0, 1.0, 1.0, 1.5, math.sqrt(2), 2.0, math.sqrt(5), 3.0)
+"""Range of metre links and relays drawn with ``range_sync`` (the coordinates are small
+integers: a range equal to a distance between two nodes tests the inclusive boundary)."""
+
+
+def _ranged_clause(
+    data: st.DataObject,
+    name: str,
+    j: int,
+    others: list[str],
+    regions: dict[str, frozenset[str]],
+    node_set: Callable[[int, int], frozenset[str]],
+) -> SyncClause:
+    """A range link to another agent (metres or hops) or a relay (metres or hops; a ground
+    region or none; ``max_relays`` 0, 1 or unbounded)."""
+    by_metres = data.draw(st.booleans())
+    metres = data.draw(st.sampled_from(METRES)) if by_metres else None
+    hops = None if by_metres else data.draw(st.sampled_from((0, 1, 1, 2)))
+    if bool(others) and data.draw(st.booleans()):
+        return InRange(data.draw(st.sampled_from(others)), metres, hops)
+    ground_name = ground = None
+    if data.draw(st.integers(0, 2)) > 0:
+        ground_name = f"ground_{name}_{j}"
+        ground = regions[ground_name] = node_set(1, 2)
+    max_relays = data.draw(st.sampled_from((None, 0, 0, 1)))
+    return Relay(metres, hops, ground_name, ground, max_relays)
+
+
 def draw_scenario(
     data: st.DataObject,
     *,
     envelope_prob: bool = True,
     horizons: tuple[int, ...] = (2, 3, 4, 4, 5, 5),
     max_agents: int = 3,
+    range_sync: bool = False,
 ) -> Drawn:
     """A random tiny scenario and its checks; ``horizons`` (sampled) and ``max_agents`` bound
-    its size (tests/test_verifier_every_optimal.py draws smaller ones)."""
+    its size (tests/test_verifier_every_optimal.py draws smaller ones). With ``range_sync``
+    every sync rule's first clause (and half of its second) is a range link or a relay
+    (:func:`_ranged_clause`) and every node has coordinates; without it the draws are those
+    of before range links (the same scenarios for a given seed)."""
     n = data.draw(st.integers(3, 7), label="nodes")
     nodes = tuple(f"n{i}" for i in range(n))
     edges = set()
@@ -80,7 +117,12 @@ def draw_scenario(
         adjacent[a].add(b)
         adjacent[b].add(a)
     horizon = data.draw(st.sampled_from(horizons), label="H")
-    count = data.draw(st.integers(1, max_agents), label="agents")
+    if range_sync:  # mostly 3 agents: relays through a third agent
+        count = data.draw(
+            st.sampled_from([c for c in (1, 2, 3, 3, 3) if c <= max_agents]), label="agents"
+        )
+    else:
+        count = data.draw(st.integers(1, max_agents), label="agents")
     names = NAMES[:count]
     regions: dict[str, frozenset[str]] = {}
 
@@ -126,13 +168,19 @@ def draw_scenario(
             clauses: list[SyncClause] = []
             for j in range(data.draw(st.integers(1, 2))):
                 others = [a for a in names if a != name]
-                if others and data.draw(st.booleans()):
+                if range_sync and (j == 0 or data.draw(st.booleans())):
+                    clauses.append(_ranged_clause(data, name, j, others, regions, node_set))
+                elif others and data.draw(st.booleans()):
                     clauses.append(WithAgent(data.draw(st.sampled_from(others))))
                 else:
                     region = f"sync_{name}_{j}"
                     regions[region] = node_set(1, 2)
                     clauses.append(AtRegion(region, regions[region]))
             sync[name] = tuple(clauses)
+    coords: dict[str, tuple[float, float]] = {}
+    if range_sync:  # every node gets coordinates (metre links need them)
+        for v in nodes:
+            coords[v] = (float(data.draw(st.integers(0, 3))), float(data.draw(st.integers(0, 2))))
     kinds_choice = st.sampled_from((None, None, None, frozenset({"uav"})))
     starts = {a.start for a in agents}
     away = [v for v in nodes if v not in starts]
@@ -176,7 +224,7 @@ def draw_scenario(
     mission = Mission(
         name="generated",
         horizon=horizon,
-        graph=Graph(nodes, tuple(sorted(edges)), {}, regions),
+        graph=Graph(nodes, tuple(sorted(edges)), coords, regions),
         agents=tuple(agents),
         sync=sync,
         tasks=tasks,
@@ -206,11 +254,14 @@ def draw_scenario(
     return Drawn(scenario, specs)
 
 
-def compare(drawn: Drawn) -> list[str]:
+def compare(
+    drawn: Drawn, tally: Counter[str] | None = None, systems: dict[str, System] | None = None
+) -> list[str]:
     """Disagreements between the verifier and the explicit checker (empty: they agree); also
-    asserts every violated verdict's trace replays."""
+    asserts every violated verdict's trace replays. ``tally`` (if given) counts the verdicts
+    by property and status; ``systems`` (if given, empty) receives the checker's systems."""
     mission = drawn.scenario.mission
-    systems: dict[str, System] = {}
+    systems = {} if systems is None else systems
     problems = []
     for spec in drawn.specs:
         verdict = check(
@@ -220,6 +271,8 @@ def compare(drawn: Drawn) -> list[str]:
             ),
         )
         mine = check_explicit(mission, spec, systems)
+        if tally is not None:
+            tally[f"{spec.name} {verdict.status}"] += 1
         if verdict.status == "violated":
             assert verdict.trace is not None
             confirmed = replay(verdict.trace, mission)

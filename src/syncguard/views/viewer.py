@@ -7,6 +7,10 @@ sites. The page draws the map with every agent's position at the current step, a
 (play/pause, left/right arrows), the selected agent's realized path, eigen plan, the
 planner's belief of it and the planner's plan, disturbances, recoveries with n*, a swim-lane
 timeline, the violation with a button to its step, and a state table for the current step.
+When the scenario has range links or relays, the data also holds each step's communication
+links (:func:`step_links`) and the page draws them as thin lines between the agents; the
+script's ``/*__LINKS_...__*/`` places are then filled from viewer_links.js (else emptied: the
+page of a scenario without them is the same as before links, byte for byte).
 
 :func:`view_data` gathers what the page shows and :func:`render_html` makes the page; the
 command writes it with :func:`syncguard.views.files.write_atomic`.
@@ -14,6 +18,7 @@ command writes it with :func:`syncguard.views.files.write_atomic`.
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import re
@@ -158,6 +163,43 @@ def map_data(mission: Mission | None, steps: list[dict[str, Any]]) -> dict[str, 
     }
 
 
+def step_links(mission: Mission, steps: list[dict[str, Any]]) -> list[list[dict[str, Any]]] | None:
+    """Per step, the pairs of agents in range of each other on the step's realized nodes
+    under a range link (the agent and its partner) or a relay (any two agents: the relay's
+    communication graph) of the scenario: ``{"agents": [a, b], "by": [clause texts]}`` in
+    agent order; ``None`` when the scenario has no range link or relay."""
+    clauses = [
+        (agent, clause)
+        for agent in mission.agent_names
+        for clause in mission.sync_rule(agent)
+        if isinstance(clause, InRange | Relay)
+    ]
+    if not clauses:
+        return None
+    names = list(mission.agent_names)
+    out: list[list[dict[str, Any]]] = []
+    for record in steps:
+        nodes = {a: record["realized"][a]["node"] for a in names}
+        found: dict[tuple[int, int], list[str]] = {}
+        for agent, clause in clauses:
+            if isinstance(clause, InRange):
+                pairs = [(agent, clause.agent)]
+                text = f"{agent}: {clause.describe()}"
+            else:
+                pairs = [(a, b) for a, b in itertools.combinations(names, 2)]
+                text = f"{agent}: {clause.describe()}"
+            for a, b in pairs:
+                if mission.in_range(clause, nodes[a], nodes[b]):
+                    key = tuple(sorted((names.index(a), names.index(b))))
+                    by = found.setdefault((key[0], key[1]), [])
+                    if text not in by:
+                        by.append(text)
+        out.append(
+            [{"agents": [names[i], names[j]], "by": by} for (i, j), by in sorted(found.items())]
+        )
+    return out
+
+
 def _violation_text(violation: Violation) -> str:
     """``Violation at step 3, agent A1: ...``; the step or the agent left out when the trace
     has none (``null``)."""
@@ -198,6 +240,9 @@ def view_data(
         "map": map_data(mission, steps),
         "warnings": list(warnings or []),
     }
+    links = None if mission is None else step_links(mission, steps)
+    if links is not None:  # only for range links and relays: other pages stay the same
+        out["links"] = links
     if trace is None:
         out.update(
             violation=None,
@@ -239,6 +284,27 @@ def _html_escape(text: str) -> str:
     )
 
 
+def _script(with_links: bool) -> str:
+    """viewer.js with its ``/*__LINKS_...__*/`` places filled from viewer_links.js when the
+    page draws communication links, else emptied (the page of before links, byte for byte)."""
+    sections: dict[str, str] = {}
+    if with_links:
+        name = None
+        for line in _asset("viewer_links.js").split("\n"):
+            if line.startswith("// @@"):
+                name = line[len("// @@") :].strip()
+                sections[name] = ""
+            elif name is not None:
+                sections[name] += line + "\n"
+        sections = {k: v[:-1] for k, v in sections.items()}  # the newline before the next
+        sections["CODE"] = "\n" + sections["CODE"]
+        sections["LEGEND"] = "\n" + sections["LEGEND"]
+    script = _asset("viewer.js")
+    for place in ("CODE", "DRAW", "LEGEND"):
+        script = script.replace(f"/*__LINKS_{place}__*/", sections.get(place, ""))
+    return script
+
+
 def render_html(view: dict[str, Any]) -> str:
     """The page: the template with the CSS, the JS and the data inlined."""
     title = f"syncguard trace: {view['scenario']['name']} — {view['headline']}"
@@ -246,7 +312,7 @@ def render_html(view: dict[str, Any]) -> str:
     parts = {
         "__TITLE__": _html_escape(title),
         "/*__CSS__*/": _asset("viewer.css"),
-        "/*__JS__*/": _asset("viewer.js").replace("</", "<\\/"),
+        "/*__JS__*/": _script("links" in view).replace("</", "<\\/"),
         "__DATA__": script_json(view),
     }
     # one pass over the template only: a value that holds a placeholder's text (a mission
@@ -259,5 +325,6 @@ __all__ = [
     "map_data",
     "render_html",
     "script_json",
+    "step_links",
     "view_data",
 ]

@@ -148,7 +148,7 @@
   const gSites = el("g", { id: "map-sites" }, map);
   const gPaths = el("g", { id: "map-paths" }, map);
   const gEvents = el("g", { id: "map-events" }, map);
-  const gAgents = el("g", { id: "map-agents" }, map);
+  const gAgents = el("g", { id: "map-agents" }, map);/*__LINKS_CODE__*/
 
   const regionNames = Object.keys(M.regions);
   const regionStyle = {};
@@ -374,7 +374,7 @@
     legendItem(L, '<rect x="9" y="2" width="8" height="8" transform="rotate(45 13 6)" fill="#43a047"/>', "sync event");
     legendItem(L, '<circle cx="13" cy="6" r="5" fill="none" stroke="#00c853" stroke-width="2.5" stroke-dasharray="3 1.5"/>', "agent in sync");
     legendItem(L, '<circle cx="13" cy="6" r="5" fill="none" stroke="' + SITE.open + '" stroke-width="2"/>', "open site");
-    legendItem(L, '<circle cx="13" cy="6" r="5" fill="' + SITE.confirmed + '" fill-opacity=".2" stroke="' + SITE.confirmed + '" stroke-width="2"/>', "confirmed site");
+    legendItem(L, '<circle cx="13" cy="6" r="5" fill="' + SITE.confirmed + '" fill-opacity=".2" stroke="' + SITE.confirmed + '" stroke-width="2"/>', "confirmed site");/*__LINKS_LEGEND__*/
     regionNames.forEach((r) => {
       const st = regionStyle[r];
       if (st.kind === "road") legendItem(L, '<line x1="2" y1="6" x2="24" y2="6" stroke="' + st.color + '" stroke-width="8" stroke-linecap="round"/>', r);
@@ -533,7 +533,7 @@
     document.body.setAttribute("data-step", r.step);
     const v = D.violation;
     label.style.color = v && v.step === r.step ? "#c62828" : "";
-    drawSites(cur); drawPaths(cur); drawAgents(cur); drawTable(cur); drawCursor(cur);
+    drawSites(cur); drawPaths(cur); /*__LINKS_DRAW__*/drawAgents(cur); drawTable(cur); drawCursor(cur);
     try { history.replaceState(null, "", "#step=" + r.step + "&agent=" + encodeURIComponent(selected || "")); } catch (e) { /* file:// may refuse */ }
   }
   function go(i) { cur = Math.max(0, Math.min(last, i)); render(); }
