@@ -24,6 +24,7 @@ def test_ctrl_c_during_the_import_exits_130(
 
     monkeypatch.delitem(sys.modules, "syncguard.cli.main", raising=False)
     monkeypatch.setattr(builtins, "__import__", interrupted_import)
+    monkeypatch.setattr(syncguard.cli, "_exit_now", sys.exit)  # os._exit would end pytest
     with pytest.raises(SystemExit) as exited:
         syncguard.cli.entry_point()
     assert exited.value.code == 130

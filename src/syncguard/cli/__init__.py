@@ -9,11 +9,16 @@ and exit code 143.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import signal
 import sys
 from types import FrameType
 
 from syncguard.cli.exit_codes import INTERRUPTED, TERMINATED
+
+_exit_now = os._exit
+"""How an interrupted import ends the process (tests put ``sys.exit`` in its place)."""
 
 
 class _TerminatedWhileImporting(KeyboardInterrupt):
@@ -36,11 +41,16 @@ def entry_point() -> None:
 
         code = run()  # never raises
     except KeyboardInterrupt as exc:
-        if isinstance(exc, _TerminatedWhileImporting):
-            sys.stderr.write("terminated\n")
-            sys.exit(TERMINATED)
-        sys.stderr.write("interrupted\n")
-        sys.exit(INTERRUPTED)
+        # Interrupted while the command line was still being imported: nothing has started
+        # and nothing is to be written, so end at once. A KeyboardInterrupt that left code an
+        # extension ran through PyRun_* during its import marks the interpreter as ended by
+        # Ctrl-C, and its shutdown then kills the process by SIGINT (exit -2) although the
+        # interrupt was handled here (seen once in CI); _exit_now skips that shutdown.
+        terminated = isinstance(exc, _TerminatedWhileImporting)
+        with contextlib.suppress(OSError, ValueError):
+            sys.stderr.write("terminated\n" if terminated else "interrupted\n")
+            sys.stderr.flush()
+        _exit_now(TERMINATED if terminated else INTERRUPTED)
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
