@@ -5,14 +5,23 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Literal
+from typing import ClassVar, Literal
 
 from syncguard.model.agents import Agent
 from syncguard.model.disturbance import DisturbanceEvent, Envelope, RandomModel
 from syncguard.model.exceptions import ModelError
 from syncguard.model.graph import Graph
 from syncguard.model.state import AgentState, JointState
-from syncguard.model.sync import AtRegion, InRange, Ranged, RangeReach, Relay, SyncRule, WithAgent
+from syncguard.model.sync import (
+    AtRegion,
+    InRange,
+    Ranged,
+    RangeReach,
+    Relay,
+    SyncRule,
+    WithAgent,
+    relayed_from,
+)
 from syncguard.model.tasks import TaskSite, TaskUpdate
 
 Algorithm = Literal["alg1", "alg3"]
@@ -57,6 +66,9 @@ class Mission:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     envelope: Envelope | None = None
     schedule: tuple[DisturbanceEvent, ...] = ()
+    MAX_RELAYED_KEPT: ClassVar[int] = 100_000
+    """Joint positions whose relayed agents :meth:`relayed_agents` keeps, per mission."""
+
     random_model: RandomModel | None = None
     """The random disturbance model (``disturbances.random``) for statistical estimation;
     ``verify`` never reads it (it quantifies over :attr:`envelope`)."""
@@ -66,6 +78,7 @@ class Mission:
     _sites: Mapping[str, TaskSite] = field(init=False, repr=False)
     _ranges: RangeReach = field(init=False, repr=False)
     _grounds: dict[Relay, frozenset[str]] = field(init=False, repr=False)
+    _relayed: dict[tuple[Relay, tuple[str, ...]], frozenset[int]] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.horizon < 0:
@@ -104,6 +117,7 @@ class Mission:
                         )
         object.__setattr__(self, "_ranges", RangeReach(self.graph))
         object.__setattr__(self, "_grounds", {})
+        object.__setattr__(self, "_relayed", {})
         object.__setattr__(self, "sync", MappingProxyType(dict(self.sync)))
         self._check_random_model()
         added: dict[str, int] = {}
@@ -219,26 +233,28 @@ class Mission:
         """Whether the communication graph of ``joint`` (an edge between two agents whose
         nodes are within ``clause``'s range) joins ``agent`` to a grounded agent by a chain of
         at most :meth:`Relay.layers` links."""
-        names = self.agent_names
-        nodes = [s.node for s in joint]
-        start = self.index(agent)
-        frontier = [start]
-        seen = {start}
-        for depth in range(clause.layers(len(names)) + 1):
-            if any(self.grounded(clause, names[k], nodes[k]) for k in frontier):
-                return True
-            if depth == clause.layers(len(names)):
-                break
-            nxt = []
-            for k in frontier:
-                for j in range(len(names)):
-                    if j not in seen and self.in_range(clause, nodes[k], nodes[j]):
-                        seen.add(j)
-                        nxt.append(j)
-            if not nxt:
-                break
-            frontier = nxt
-        return False
+        return self.index(agent) in self.relayed_agents(clause, tuple(s.node for s in joint))
+
+    def relayed_agents(self, clause: Relay, nodes: tuple[str, ...]) -> frozenset[int]:
+        """The indices of the agents that ``clause`` relays when the agents stand on ``nodes``
+        (one node per agent, in the scenario's order): computed with networkx once per joint
+        position and kept, since every agent of a step asks about the same graph."""
+        key = (clause, nodes)
+        found = self._relayed.get(key)
+        if found is None:
+            names = self.agent_names
+            grounded = [k for k, v in enumerate(nodes) if self.grounded(clause, names[k], v)]
+            links = [
+                (a, b)
+                for a in range(len(nodes))
+                for b in range(a + 1, len(nodes))
+                if self.in_range(clause, nodes[a], nodes[b])
+            ]
+            found = relayed_from(len(nodes), links, grounded, clause.layers(len(names)))
+            if len(self._relayed) >= self.MAX_RELAYED_KEPT:
+                self._relayed.clear()  # a bound on memory; the values are recomputed at need
+            self._relayed[key] = found
+        return found
 
     def in_range(self, clause: Ranged, node: str, other: str) -> bool:
         """Whether ``other`` is within ``clause``'s range of ``node`` (docs/semantics.md,

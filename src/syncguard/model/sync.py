@@ -5,7 +5,10 @@ range links ``within: X, of: AGENT`` / ``within_hops: N, of: AGENT`` and relays
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
+
+import networkx as nx
 
 from syncguard.model.exceptions import ModelError
 from syncguard.model.graph import Graph
@@ -171,6 +174,22 @@ class RangeReach:
                     if math.dist(here, coords[v]) <= metres:
                         out.add(v)
         return frozenset(out)
+
+
+def relayed_from(
+    agents: int, links: Iterable[tuple[int, int]], grounded: Iterable[int], layers: int
+) -> frozenset[int]:
+    """The agents (numbered ``0..agents-1``) joined to a grounded agent by a chain of at most
+    ``layers`` ``links`` (undirected), grounded agents included: one breadth-first search of
+    the communication graph from all grounded agents at once, as networkx computes it."""
+    talk: nx.Graph[int] = nx.Graph()
+    talk.add_nodes_from(range(agents))
+    talk.add_edges_from(links)
+    sources = set(grounded)
+    if not sources:
+        return frozenset()
+    reached = nx.multi_source_dijkstra_path_length(talk, sources, cutoff=layers)
+    return frozenset(reached)
 
 
 SyncClause = AtRegion | WithAgent | InRange | Relay
