@@ -22,10 +22,21 @@ States are plain tuples ``((node, energy), ...)`` for speed.
 from __future__ import annotations
 
 import itertools
+import math
 import random
+from collections.abc import Sequence
 from dataclasses import dataclass
 
-from syncguard.model import AgentState, AtRegion, JointPlan, Mission, WithAgent
+from syncguard.model import (
+    AgentState,
+    AtRegion,
+    Graph,
+    InRange,
+    JointPlan,
+    Mission,
+    Relay,
+    WithAgent,
+)
 from syncguard.model.constraints import PlanningProblem
 
 Local = tuple[str, int | None]
@@ -79,17 +90,22 @@ class Model:
                     else (),
                 )
             )
-        # sync rules as (region nodes | None, partner index | None) clauses
+        # sync rules as (region nodes | None, partner index | None) clauses; a rule with a
+        # range link or a relay is judged by sync_by_hand instead (kept per joint state)
         self.rules: list[list[tuple[frozenset[str] | None, int | None]]] = []
+        self.ranged_rule: list[bool] = []
         for name in names:
             clauses: list[tuple[frozenset[str] | None, int | None]] = []
-            for clause in mission.sync.get(name, ()):
+            rule = mission.sync.get(name, ())
+            for clause in rule:
                 if isinstance(clause, AtRegion):
                     clauses.append((frozenset(clause.nodes), None))
-                else:
-                    assert isinstance(clause, WithAgent)
+                elif isinstance(clause, WithAgent):
                     clauses.append((None, names.index(clause.agent)))
             self.rules.append(clauses)
+            self.ranged_rule.append(any(isinstance(c, InRange | Relay) for c in rule))
+        self._names = names
+        self._ranged_memo: dict[tuple[int, tuple[str, ...]], bool] = {}
         self._succ: dict[Joint, list[tuple[Joint, int]]] = {}
 
     # -- the transition relation ----------------------------------------------------------
@@ -141,6 +157,13 @@ class Model:
         return None
 
     def in_sync(self, i: int, joint: Joint) -> bool:
+        if self.ranged_rule[i]:
+            nodes = tuple(n for n, _ in joint)
+            found = self._ranged_memo.get((i, nodes))
+            if found is None:
+                found = sync_by_hand(self.mission, self._names[i], nodes)
+                self._ranged_memo[(i, nodes)] = found
+            return found
         rule = self.rules[i]
         if not rule:
             return True
@@ -172,6 +195,94 @@ def _on_site(
         for spec, (node, _) in zip(specs, joint, strict=True)
         if node in nodes and (kinds is None or spec.kind in kinds)
     )
+
+
+# -- sync by hand (range links and relays) ----------------------------------------------------
+
+
+def graph_hops(graph: Graph, source: str) -> dict[str, int]:
+    """Shortest path lengths (in edges) from ``source`` on the *whole* graph (every edge, not
+    an agent's own nodes: a radio link does not follow roads), by breadth-first search over
+    the edge list; unreachable nodes are absent."""
+    adjacent: dict[str, list[str]] = {v: [] for v in graph.nodes}
+    for a, b in graph.edges:
+        adjacent[a].append(b)
+        adjacent[b].append(a)
+    dist = {source: 0}
+    queue = [source]
+    while queue:
+        nxt = []
+        for v in queue:
+            for u in adjacent[v]:
+                if u not in dist:
+                    dist[u] = dist[v] + 1
+                    nxt.append(u)
+        queue = nxt
+    return dist
+
+
+def ranged(graph: Graph, metres: float | None, hops: int | None, a: str, b: str) -> bool:
+    """Whether nodes ``a`` and ``b`` are within a range of ``metres`` (Euclidean distance of
+    the coordinates, ``math.dist`` as docs/semantics.md says) or ``hops`` (shortest path on the
+    whole graph)."""
+    if metres is not None:
+        (xa, ya), (xb, yb) = graph.coords[a], graph.coords[b]
+        return math.dist((xa, ya), (xb, yb)) <= metres
+    assert hops is not None
+    found = graph_hops(graph, a).get(b)
+    return found is not None and found <= hops
+
+
+def relayed_by_hand(mission: Mission, agent: str, nodes: Sequence[str], clause: Relay) -> bool:
+    """A relay clause (docs/semantics.md, "Relays"): the communication graph over all agents
+    (an edge where two agents' nodes are within the relay's range), breadth-first from
+    ``agent``; in sync when a grounded agent (no sync rule, or a node within range of a node
+    of the ground region) is at most ``max_relays + 1`` edges away (itself: 0 edges)."""
+    g = mission.graph
+    names = [a.name for a in mission.agents]
+
+    def grounded(j: int) -> bool:
+        if not mission.sync.get(names[j]):
+            return True
+        ground = clause.ground or frozenset()
+        return any(ranged(g, clause.metres, clause.hops, nodes[j], x) for x in sorted(ground))
+
+    start = names.index(agent)
+    dist = {start: 0}
+    queue = [start]
+    while queue:
+        nxt = []
+        for i in queue:
+            for j in range(len(names)):
+                if j not in dist and ranged(g, clause.metres, clause.hops, nodes[i], nodes[j]):
+                    dist[j] = dist[i] + 1
+                    nxt.append(j)
+        queue = nxt
+    most = None if clause.max_relays is None else clause.max_relays + 1
+    return any(grounded(j) and (most is None or d <= most) for j, d in dist.items())
+
+
+def sync_by_hand(mission: Mission, agent: str, nodes: Sequence[str]) -> bool:
+    """Whether the agents standing on ``nodes`` (one per agent, in the mission's order) put
+    ``agent`` in ``X^agent_sync`` (no rule: always): every clause kind of docs/semantics.md
+    from the raw mission data."""
+    rule = mission.sync.get(agent, ())
+    if not rule:
+        return True
+    names = [a.name for a in mission.agents]
+    node = nodes[names.index(agent)]
+    for clause in rule:
+        if isinstance(clause, AtRegion) and node in clause.nodes:
+            return True
+        if isinstance(clause, WithAgent) and nodes[names.index(clause.agent)] == node:
+            return True
+        if isinstance(clause, InRange):
+            other = nodes[names.index(clause.agent)]
+            if ranged(mission.graph, clause.metres, clause.hops, node, other):
+                return True
+        if isinstance(clause, Relay) and relayed_by_hand(mission, agent, nodes, clause):
+            return True
+    return False
 
 
 _MODELS: dict[int, tuple[Mission, Model]] = {}

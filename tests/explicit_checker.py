@@ -19,7 +19,8 @@ the request (``SyncPlanner``'s contract), so its answers are remembered under th
 
 Readings (docs/design.md §3–§5, docs/semantics.md):
 
-- ``X^i_sync`` (:func:`in_sync_rule`, for ``k*``) is computed here: ``at:`` and ``with:``;
+- ``X^i_sync`` (:func:`in_sync_rule`, for ``k*``) is computed by hand, by the exhaustive
+  planner's ``sync_by_hand`` (tests/bruteforce_planner.py): ``at:`` and ``with:``;
   range links by the Euclidean distance of the node coordinates (``math.dist``) or the
   shortest path on the whole graph (breadth-first search over the edge list); relays by a
   breadth-first search over the agents' communication graph (an edge where two agents are
@@ -101,31 +102,26 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-import math
 from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from bruteforce_planner import all_plans, as_states, joints_cost
+from bruteforce_planner import all_plans, as_states, joints_cost, sync_by_hand
 from syncguard.executor import ExecState, Executor, StepRecord
 from syncguard.model import (
     Agent,
     AgentPlan,
     AgentState,
-    AtRegion,
     DisturbanceError,
     DisturbanceEvent,
     Graph,
-    InRange,
     JointPlan,
     JointState,
     Mission,
     PlanRequest,
     PlanResponse,
     Recovery,
-    Relay,
-    WithAgent,
     own_successors,
 )
 from syncguard.model.constraints import PlanningProblem
@@ -604,88 +600,11 @@ def event_sets(
 # -- reading plans and records ----------------------------------------------------------------
 
 
-def graph_hops(graph: Graph, source: str) -> dict[str, int]:
-    """Shortest path lengths (in edges) from ``source`` on the *whole* graph (every edge, not
-    an agent's own nodes: a radio link does not follow roads), by breadth-first search over
-    the edge list; unreachable nodes are absent."""
-    adjacent: dict[str, list[str]] = {v: [] for v in graph.nodes}
-    for a, b in graph.edges:
-        adjacent[a].append(b)
-        adjacent[b].append(a)
-    dist = {source: 0}
-    queue = [source]
-    while queue:
-        nxt = []
-        for v in queue:
-            for u in adjacent[v]:
-                if u not in dist:
-                    dist[u] = dist[v] + 1
-                    nxt.append(u)
-        queue = nxt
-    return dist
-
-
-def ranged(graph: Graph, metres: float | None, hops: int | None, a: str, b: str) -> bool:
-    """Whether nodes ``a`` and ``b`` are within a range of ``metres`` (Euclidean distance of
-    the coordinates, ``math.dist`` as docs/semantics.md says) or ``hops`` (shortest path on the
-    whole graph)."""
-    if metres is not None:
-        (xa, ya), (xb, yb) = graph.coords[a], graph.coords[b]
-        return math.dist((xa, ya), (xb, yb)) <= metres
-    assert hops is not None
-    found = graph_hops(graph, a).get(b)
-    return found is not None and found <= hops
-
-
-def relayed_by_hand(mission: Mission, agent: str, joint: JointState, clause: Relay) -> bool:
-    """A relay clause (docs/semantics.md, "Relays"): the communication graph over all agents
-    (an edge where two agents' nodes are within the relay's range), breadth-first from
-    ``agent``; in sync when a grounded agent (no sync rule, or a node within range of a node
-    of the ground region) is at most ``max_relays + 1`` edges away (itself: 0 edges)."""
-    g = mission.graph
-    names = mission.agent_names
-    nodes = [s.node for s in joint]
-
-    def grounded(j: int) -> bool:
-        if not mission.sync.get(names[j]):
-            return True
-        ground = clause.ground or frozenset()
-        return any(ranged(g, clause.metres, clause.hops, nodes[j], x) for x in sorted(ground))
-
-    start = names.index(agent)
-    dist = {start: 0}
-    queue = [start]
-    while queue:
-        nxt = []
-        for i in queue:
-            for j in range(len(names)):
-                if j not in dist and ranged(g, clause.metres, clause.hops, nodes[i], nodes[j]):
-                    dist[j] = dist[i] + 1
-                    nxt.append(j)
-        queue = nxt
-    most = None if clause.max_relays is None else clause.max_relays + 1
-    return any(grounded(j) and (most is None or d <= most) for j, d in dist.items())
-
-
 def in_sync_rule(mission: Mission, agent: str, joint: JointState) -> bool:
-    """Whether ``joint`` is in ``X^agent_sync`` (no rule: always)."""
-    rule = mission.sync.get(agent, ())
-    if not rule:
-        return True
-    names = mission.agent_names
-    node = joint[names.index(agent)].node
-    for clause in rule:
-        if isinstance(clause, AtRegion) and node in clause.nodes:
-            return True
-        if isinstance(clause, WithAgent) and joint[names.index(clause.agent)].node == node:
-            return True
-        if isinstance(clause, InRange):
-            other = joint[names.index(clause.agent)].node
-            if ranged(mission.graph, clause.metres, clause.hops, node, other):
-                return True
-        if isinstance(clause, Relay) and relayed_by_hand(mission, agent, joint, clause):
-            return True
-    return False
+    """Whether ``joint`` is in ``X^agent_sync`` (no rule: always), by the exhaustive
+    planner's own sync test (:func:`bruteforce_planner.sync_by_hand`: written from the docs,
+    no model code)."""
+    return sync_by_hand(mission, agent, tuple(s.node for s in joint))
 
 
 def joint_at(plan: JointPlan, step: int) -> JointState:

@@ -18,12 +18,9 @@ import json
 import math
 import random
 from collections import deque
-from collections.abc import Iterator
-from contextlib import contextmanager
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
-from unittest import mock
 
 import jsonschema
 import pytest
@@ -31,9 +28,8 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import bruteforce_planner
 import test_planner_bruteforce
-from bruteforce_planner import Joint, Model, brute_force, to_joint
+from bruteforce_planner import Joint, brute_force, to_joint
 from syncguard.cli.main import run as cli_run
 from syncguard.executor import run as run_mission
 from syncguard.model import (
@@ -129,37 +125,6 @@ def hand_in_sync(mission: Mission, agent: str, joint: Joint) -> bool:
             if 0 <= d <= clause.hops:
                 return True
     return False
-
-
-class RangeModel(Model):
-    """The exhaustive planner's model with range links: its sync test is :func:`hand_in_sync`
-    (the brute-force module itself knows only ``at:`` and ``with:``)."""
-
-    def __init__(self, mission: Mission) -> None:
-        plain = {
-            name: tuple(c for c in rule if not isinstance(c, InRange))
-            for name, rule in mission.sync.items()
-        }
-        super().__init__(dataclasses.replace(mission, sync=plain))
-        self.mission = mission
-        self._names = [a.name for a in mission.agents]
-        self._memo: dict[tuple[int, Joint], bool] = {}
-
-    def in_sync(self, i: int, joint: Joint) -> bool:
-        key = (i, joint)
-        found = self._memo.get(key)
-        if found is None:
-            found = self._memo[key] = hand_in_sync(self.mission, self._names[i], joint)
-        return found
-
-
-@contextmanager
-def range_model() -> Iterator[None]:
-    with (
-        mock.patch.object(bruteforce_planner, "Model", RangeModel),
-        mock.patch.object(test_planner_bruteforce, "Model", RangeModel),
-    ):
-        yield
 
 
 # -- random tiny missions with range links -----------------------------------------------------
@@ -352,28 +317,26 @@ def test_runs_sync_on_the_realized_joint_state(seed: int, algorithm: str) -> Non
         planner=PlannerConfig(algorithm=algorithm),  # type: ignore[arg-type]
         envelope=Envelope(mission.agent_names, 1, mission.horizon, 1, 0, 1),
     )
-    with range_model():
-        base = run_mission(mission, SyncPlanner(mission), [])
-        test_planner_bruteforce._check_run(mission, base)
-        if base.records[0].plan is None:
-            return
-        events = [
-            ev
-            for rec in base.records[1:]
-            for a in mission.agent_names
-            for ev in envelope_events(mission, a, rec.step, rec.intended[mission.index(a)])
-        ]
-        if events:
-            disturbed = run_mission(mission, SyncPlanner(mission), [rng.choice(events)])
-            test_planner_bruteforce._check_run(mission, disturbed)
+    base = run_mission(mission, SyncPlanner(mission), [])
+    test_planner_bruteforce._check_run(mission, base)
+    if base.records[0].plan is None:
+        return
+    events = [
+        ev
+        for rec in base.records[1:]
+        for a in mission.agent_names
+        for ev in envelope_events(mission, a, rec.step, rec.intended[mission.index(a)])
+    ]
+    if events:
+        disturbed = run_mission(mission, SyncPlanner(mission), [rng.choice(events)])
+        test_planner_bruteforce._check_run(mission, disturbed)
 
 
 # -- the planner against the exhaustive search -------------------------------------------------
 
 
 def _against_brute_force(problem: PlanningProblem, backend: str) -> None:
-    with range_model():
-        expected = brute_force(problem)
+    expected = brute_force(problem)
     result = solve(problem, backend=backend)
     assert not isinstance(result, Unknown), result
     if not expected.feasible:
@@ -385,8 +348,7 @@ def _against_brute_force(problem: PlanningProblem, backend: str) -> None:
             frozen=tuple(x for x in problem.frozen if x.label() in named),
             sync=tuple(x for x in problem.sync if x.label() in named),
         )
-        with range_model():
-            assert not brute_force(core).feasible, f"{result.conflict} is not a conflict"
+        assert not brute_force(core).feasible, f"{result.conflict} is not a conflict"
         return
     assert isinstance(result, Solution), f"brute force finds a plan (makespan {expected.makespan})"
     check_solution(problem, result.plan)  # Ψ through Mission.in_sync
@@ -434,9 +396,8 @@ def test_some_random_problems_are_decided_by_range_links() -> None:
             kinds |= {
                 "metres" if c.metres is not None else "hops" for c in rule if isinstance(c, InRange)
             }
-        with range_model():
-            if problem.sync and not brute_force(problem).feasible:
-                infeasible += 1
+        if problem.sync and not brute_force(problem).feasible:
+            infeasible += 1
     assert kinds == {"metres", "hops"}
     assert infeasible >= 5
 
@@ -480,8 +441,7 @@ def test_range_requirement_shapes_the_plan() -> None:
         assert isinstance(result, Solution) and result.value == 6
         assert [result.plan.project("U").at(s).node for s in (1, 4)] == ["n1", "n2"]
         at2 = PlanningProblem(m, 0, m.initial_state(), m.tasks, (), (SyncRequirement("U", 2),))
-        with range_model():
-            assert not brute_force(at2).feasible
+        assert not brute_force(at2).feasible
         infeasible = solve(at2)
         assert isinstance(infeasible, Infeasible)
         assert "sync of U at step 2" in infeasible.conflict
@@ -554,9 +514,8 @@ def test_runs_of_random_range_missions_check_something() -> None:
     for seed in range(40):
         mission = _random_mission(seed)
         ranged = {n for n, r in mission.sync.items() if any(isinstance(c, InRange) for c in r)}
-        with range_model():
-            base = run_mission(mission, SyncPlanner(mission), [])
-            checked += test_planner_bruteforce._check_run(mission, base)
+        base = run_mission(mission, SyncPlanner(mission), [])
+        checked += test_planner_bruteforce._check_run(mission, base)
         synced_later += sum(len(ranged & set(rec.synced)) for rec in base.records[1:])
     assert checked > 0
     assert synced_later > 0

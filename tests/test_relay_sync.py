@@ -18,12 +18,9 @@ import itertools
 import json
 import math
 import random
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
-from unittest import mock
 
 import jsonschema
 import pytest
@@ -31,9 +28,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import bruteforce_planner
-import test_planner_bruteforce
-from bruteforce_planner import Joint, Model, brute_force, to_joint
+from bruteforce_planner import Joint, brute_force, to_joint
 from syncguard.cli.main import run as cli_run
 from syncguard.model import (
     Agent,
@@ -48,7 +43,6 @@ from syncguard.model import (
     ScenarioError,
     SyncClause,
     TaskSite,
-    WithAgent,
 )
 from syncguard.model.constraints import PlanningProblem, SyncRequirement, check_solution
 from syncguard.model.sync import Relay
@@ -134,37 +128,6 @@ def hand_sync(mission: Mission, agent: str, joint: Joint) -> bool:
             if hand_in_sync(one, agent, joint):  # type: ignore[arg-type]
                 return True
     return False
-
-
-class RelayModel(Model):
-    """The exhaustive planner's model with relays and range links: its sync test is
-    :func:`hand_sync`."""
-
-    def __init__(self, mission: Mission) -> None:
-        plain = {
-            name: tuple(c for c in rule if isinstance(c, AtRegion | WithAgent))
-            for name, rule in mission.sync.items()
-        }
-        super().__init__(dataclasses.replace(mission, sync=plain))
-        self.mission = mission
-        self._names = [a.name for a in mission.agents]
-        self._memo: dict[tuple[int, Joint], bool] = {}
-
-    def in_sync(self, i: int, joint: Joint) -> bool:
-        key = (i, joint)
-        found = self._memo.get(key)
-        if found is None:
-            found = self._memo[key] = hand_sync(self.mission, self._names[i], joint)
-        return found
-
-
-@contextmanager
-def relay_model() -> Iterator[None]:
-    with (
-        mock.patch.object(bruteforce_planner, "Model", RelayModel),
-        mock.patch.object(test_planner_bruteforce, "Model", RelayModel),
-    ):
-        yield
 
 
 # -- random tiny missions with relays ----------------------------------------------------------
@@ -462,8 +425,7 @@ def test_random_connectivity_missions_are_not_trivial() -> None:
 
 
 def _against_brute_force(problem: PlanningProblem, backend: str) -> None:
-    with relay_model():
-        expected = brute_force(problem)
+    expected = brute_force(problem)
     result = solve(problem, backend=backend)
     assert not isinstance(result, Unknown), result
     if not expected.feasible:
@@ -475,8 +437,7 @@ def _against_brute_force(problem: PlanningProblem, backend: str) -> None:
             frozen=tuple(x for x in problem.frozen if x.label() in named),
             sync=tuple(x for x in problem.sync if x.label() in named),
         )
-        with relay_model():
-            assert not brute_force(core).feasible, f"{result.conflict} is not a conflict"
+        assert not brute_force(core).feasible, f"{result.conflict} is not a conflict"
         explanation(problem, result.conflict)  # explaining a relay conflict does not fail
         return
     assert isinstance(result, Solution), f"brute force finds a plan (makespan {expected.makespan})"
@@ -539,9 +500,8 @@ def test_chain_problems_are_decided_by_relays() -> None:
     decided = 0
     for seed in range(150):
         problem = chain_problem(seed)
-        with relay_model():
-            result = brute_force(problem)
-            direct = brute_force(_direct(problem))
+        result = brute_force(problem)
+        direct = brute_force(_direct(problem))
         infeasible += not result.feasible
         decided += (result.feasible, result.makespan) != (direct.feasible, direct.makespan)
     assert infeasible >= 5
@@ -587,8 +547,7 @@ def test_relay_requirement_shapes_the_plan() -> None:
     assert isinstance(r3, Infeasible)
     assert set(r3.conflict) == {"site east", "sync of U at step 1"}
     for p in (p1, p2, direct):
-        with relay_model():
-            assert brute_force(p).feasible == (p is not direct)
+        assert brute_force(p).feasible == (p is not direct)
     # Ψ at step 0 (U on n3: 1 m from R, 3 m from B): met through R, not directly
     at0 = dataclasses.replace(p1, sync=(SyncRequirement("U", 0),))
     assert isinstance(solve(at0), Solution)
