@@ -18,13 +18,18 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bruteforce_planner import brute_force
 from explicit_checker import Spec, check_explicit
+from support.sync_format import (
+    SCHEMA,
+    assert_backends_agree,
+    check_against_brute_force,
+    initial_problem,
+)
 from syncguard.cli.main import run as cli_run
 from syncguard.executor import run as run_mission
 from syncguard.model import DisturbanceEvent, ModelError, ScenarioError, TaskSite
-from syncguard.model.constraints import PlanningProblem, check_solution, first_visits, makespan
-from syncguard.planner import Infeasible, Solution, SyncPlanner, Unknown, solve
+from syncguard.model.constraints import PlanningProblem, first_visits, makespan
+from syncguard.planner import Infeasible, Solution, SyncPlanner, solve
 from syncguard.planner.explain import explanation
 from syncguard.planner.store import problem_text
 from syncguard.scenario import load_scenario, parse_scenario, scenario_json_schema
@@ -114,10 +119,7 @@ def test_json_schema_has_count() -> None:
     schema = scenario_json_schema()
     count = schema["$defs"]["TaskSpec"]["properties"]["count"]
     assert count["type"] == "integer" and count["minimum"] == 1 and count["default"] == 1
-    committed = Path(__file__).parent.parent / "src/syncguard/schemas/scenario.schema.json"
-    import json
-
-    assert json.loads(committed.read_text(encoding="utf-8")) == schema
+    assert schema == SCHEMA  # the committed one
     data: Any = yaml.safe_load(MEET.read_text(encoding="utf-8"))
     jsonschema.validate(data, schema)
     data["tasks"][0]["count"] = 0
@@ -128,7 +130,7 @@ def test_json_schema_has_count() -> None:
 def test_cache_key_reads_count() -> None:
     one = parse_scenario(_meet_text("  - {id: meet, at: [n2], kinds: [uav]}\n")).mission
     two = load_scenario(MEET).mission
-    texts = {problem_text(PlanningProblem(m, 0, m.initial_state(), m.tasks)) for m in (one, two)}
+    texts = {problem_text(initial_problem(m)) for m in (one, two)}
     assert len(texts) == 2
 
 
@@ -164,27 +166,11 @@ def collab_problem(seed: int, objective: str) -> PlanningProblem:
 
 def _against_brute_force(problem: PlanningProblem, backend: str) -> bool:
     """The planner on ``backend`` agrees with the exhaustive planner; whether feasible."""
-    expected = brute_force(problem)
-    result = solve(problem, backend=backend)
-    assert not isinstance(result, Unknown), result
-    if not expected.feasible:
-        assert isinstance(result, Infeasible), "the solver found a plan the brute force has not"
-        named = set(result.conflict)  # a real conflict: the named groups alone are infeasible
-        core = dataclasses.replace(
-            problem,
-            sites=tuple(x for x in problem.sites if f"site {x.id}" in named),
-            frozen=tuple(x for x in problem.frozen if x.label() in named),
-            sync=tuple(x for x in problem.sync if x.label() in named),
-        )
-        assert not brute_force(core).feasible, f"{result.conflict} is not a conflict"
+    result = check_against_brute_force(problem, backend)
+    if isinstance(result, Infeasible):
         return False
-    assert isinstance(result, Solution), f"brute force finds a plan (makespan {expected.makespan})"
-    check_solution(problem, result.plan)
-    assert result.optimal
     if problem.objective == "makespan":
-        assert result.value == expected.makespan == makespan(problem, result.plan)
-    else:
-        assert result.value == expected.energy
+        assert result.value == makespan(problem, result.plan)
     # the plan meets every collaborative site with enough agents at its first visit
     visits = first_visits(problem.mission, result.plan, problem.sites)
     for site in problem.sites:
@@ -217,10 +203,7 @@ def test_cadical_with_collaborative_sites_agrees_with_brute_force(
 ) -> None:
     problem = collab_problem(seed, objective)
     _against_brute_force(problem, "cadical")
-    a, b = solve(problem, backend="z3"), solve(problem, backend="cadical")
-    assert type(a) is type(b)
-    if isinstance(a, Solution):
-        assert isinstance(b, Solution) and a.plan == b.plan  # the canonical plan on both
+    assert_backends_agree(problem)
 
 
 def test_some_random_collaborative_problems_are_feasible_and_some_not() -> None:
@@ -235,7 +218,7 @@ def test_count_two_needs_both_agents_at_one_step() -> None:
     m = parse_scenario(
         _meet_text("  - {id: meet, at: [n1], count: 2}\n").replace("horizon: 2", "horizon: 3")
     ).mission
-    problem = PlanningProblem(m, 0, m.initial_state(), m.tasks)
+    problem = initial_problem(m)
     for backend in ("z3", "cadical"):
         result = solve(problem, backend=backend)
         assert isinstance(result, Solution) and result.value == 3
@@ -251,7 +234,7 @@ def test_count_two_needs_both_agents_at_one_step() -> None:
 def test_infeasible_collaborative_site_is_explained() -> None:
     # with H = 2, V cannot reach n1 (3 hops): only U can be there in time
     m = parse_scenario(_meet_text("  - {id: meet, at: [n1], count: 2}\n")).mission
-    problem = PlanningProblem(m, 0, m.initial_state(), m.tasks)
+    problem = initial_problem(m)
     result = solve(problem)
     assert isinstance(result, Infeasible)
     text = explanation(problem, result.conflict)
@@ -268,7 +251,7 @@ def test_infeasible_collaborative_site_is_explained() -> None:
 def test_meet_plan_and_undisturbed_run() -> None:
     scenario = load_scenario(MEET)
     m = scenario.mission
-    problem = PlanningProblem(m, 0, m.initial_state(), m.tasks)
+    problem = initial_problem(m)
     result = solve(problem)
     assert isinstance(result, Solution) and result.value == 2  # the header's makespan
     assert [x.node for x in result.plan.at(1)] == ["n1", "n3"]

@@ -3,8 +3,8 @@
 
 - the format: every bad form is located, and the shipped JSON Schema accepts and refuses the
   same shapes as ``syncguard validate``;
-- the executor's sync test against distances computed here by hand (exact Euclidean distance
-  with fractions, breadth-first search over the edge list);
+- the executor's sync test against distances computed by hand (exact Euclidean distance
+  with fractions, breadth-first search over the edge list: tests/support/sync_format.py);
 - the planner (both back ends) against the exhaustive planner of ``tests/bruteforce_planner.py``
   on tiny missions with range links;
 - ``validate`` and ``verify`` on a tiny scenario with verdicts justified by hand.
@@ -12,24 +12,31 @@
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import json
 import math
 import random
-from collections import deque
-from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-import jsonschema
 import pytest
-import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import test_planner_bruteforce
-from bruteforce_planner import Joint, brute_force, to_joint
+from bruteforce_planner import brute_force
+from support.sync_format import (
+    SCHEMA,
+    ClauseFormat,
+    assert_all_validate,
+    assert_backends_agree,
+    assert_in_sync_by_hand,
+    assert_psi_by_hand,
+    check_against_brute_force,
+    hand_in_sync,
+    initial_problem,
+    verify_u_sync_and_replay,
+)
 from syncguard.cli.main import run as cli_run
 from syncguard.executor import run as run_mission
 from syncguard.model import (
@@ -42,89 +49,21 @@ from syncguard.model import (
     Mission,
     ModelError,
     PlannerConfig,
-    ScenarioError,
     TaskSite,
     WithAgent,
     envelope_events,
 )
-from syncguard.model.constraints import PlanningProblem, SyncRequirement, check_solution
-from syncguard.planner import Infeasible, Solution, SyncPlanner, Unknown, solve
+from syncguard.model.constraints import PlanningProblem, SyncRequirement
+from syncguard.planner import Infeasible, Solution, SyncPlanner, solve
 from syncguard.planner.cache import free_tail_agents
 from syncguard.planner.explain import explanation
 from syncguard.planner.store import problem_text
-from syncguard.scenario import parse_scenario, scenario_json_schema
+from syncguard.scenario import scenario_json_schema
 from syncguard.views.scenario_map import scenario_dot
 from syncguard.views.viewer import map_data
-from test_planner_bruteforce import random_problem
+from test_planner_bruteforce import SEEDS, SETTINGS, random_problem
 
 DATA = Path(__file__).parent / "data" / "range"
-SCHEMA = json.loads(
-    (Path(__file__).parents[1] / "src/syncguard/schemas/scenario.schema.json").read_text("utf-8")
-)
-
-SETTINGS = settings(
-    deadline=None,
-    derandomize=True,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
-    database=None,
-)
-
-
-# -- distances by hand ---------------------------------------------------------------------------
-
-
-def exact_within(a: tuple[float, float], b: tuple[float, float], metres: float) -> bool:
-    """``|a − b| <= metres`` in exact rational arithmetic."""
-    dx = Fraction(a[0]) - Fraction(b[0])
-    dy = Fraction(a[1]) - Fraction(b[1])
-    return dx * dx + dy * dy <= Fraction(metres) ** 2
-
-
-def hops_between(nodes: tuple[str, ...], edges: tuple[tuple[str, str], ...], a: str, b: str) -> int:
-    """Shortest path length between ``a`` and ``b`` over the edge list (``-1``: none)."""
-    adjacent: dict[str, list[str]] = {v: [] for v in nodes}
-    for x, y in edges:
-        adjacent[x].append(y)
-        adjacent[y].append(x)
-    seen = {a: 0}
-    queue = deque([a])
-    while queue:
-        v = queue.popleft()
-        if v == b:
-            return seen[v]
-        for u in adjacent[v]:
-            if u not in seen:
-                seen[u] = seen[v] + 1
-                queue.append(u)
-    return -1
-
-
-def hand_in_sync(mission: Mission, agent: str, joint: Joint) -> bool:
-    """``X^agent_sync`` from the raw mission data (no model code)."""
-    names = [a.name for a in mission.agents]
-    rule = mission.sync.get(agent, ())
-    if not rule:
-        return True
-    node = joint[names.index(agent)][0]
-    g = mission.graph
-    for clause in rule:
-        if isinstance(clause, AtRegion):
-            if node in clause.nodes:
-                return True
-            continue
-        other = joint[names.index(clause.agent)][0]
-        if isinstance(clause, WithAgent):
-            if other == node:
-                return True
-        elif clause.metres is not None:
-            if exact_within(g.coords[node], g.coords[other], clause.metres):
-                return True
-        else:
-            assert clause.hops is not None
-            d = hops_between(g.nodes, g.edges, node, other)
-            if 0 <= d <= clause.hops:
-                return True
-    return False
 
 
 # -- random tiny missions with range links -----------------------------------------------------
@@ -181,9 +120,6 @@ def with_range_links(problem: PlanningProblem, seed: int) -> PlanningProblem:
 
 def range_problem(seed: int, objective: str = "makespan") -> PlanningProblem:
     return with_range_links(random_problem(seed, objective), seed)
-
-
-SEEDS = st.integers(0, 2**63 - 1)
 
 
 # -- the model and the executor's sync test ----------------------------------------------------
@@ -261,12 +197,7 @@ def _random_mission(seed: int) -> Mission:
 @settings(SETTINGS, max_examples=400)
 @given(SEEDS, st.randoms(use_true_random=False))
 def test_in_sync_agrees_with_distances_by_hand(seed: int, rng: random.Random) -> None:
-    m = _random_mission(seed)
-    nodes = m.graph.nodes
-    for _ in range(20):
-        joint = tuple(AgentState(rng.choice(nodes)) for _ in m.agents)
-        for name in m.agent_names:
-            assert m.in_sync(name, joint) == hand_in_sync(m, name, to_joint(joint)), (name, joint)
+    assert_in_sync_by_hand(_random_mission(seed), rng, hand_in_sync)
 
 
 COORDINATE = st.one_of(
@@ -336,30 +267,9 @@ def test_runs_sync_on_the_realized_joint_state(seed: int, algorithm: str) -> Non
 
 
 def _against_brute_force(problem: PlanningProblem, backend: str) -> None:
-    expected = brute_force(problem)
-    result = solve(problem, backend=backend)
-    assert not isinstance(result, Unknown), result
-    if not expected.feasible:
-        assert isinstance(result, Infeasible), "the solver found a plan the brute force has not"
-        named = set(result.conflict)  # a real conflict: the named groups alone are infeasible
-        core = dataclasses.replace(
-            problem,
-            sites=tuple(x for x in problem.sites if f"site {x.id}" in named),
-            frozen=tuple(x for x in problem.frozen if x.label() in named),
-            sync=tuple(x for x in problem.sync if x.label() in named),
-        )
-        assert not brute_force(core).feasible, f"{result.conflict} is not a conflict"
-        return
-    assert isinstance(result, Solution), f"brute force finds a plan (makespan {expected.makespan})"
-    check_solution(problem, result.plan)  # Ψ through Mission.in_sync
-    for req in problem.sync:  # and by hand
-        joint = to_joint(result.plan.at(req.step))
-        assert hand_in_sync(problem.mission, req.agent, joint), req
-    assert result.optimal
-    if problem.objective == "makespan":
-        assert result.value == expected.makespan
-    else:
-        assert result.value == expected.energy
+    result = check_against_brute_force(problem, backend)
+    if isinstance(result, Solution):
+        assert_psi_by_hand(problem, result, hand_in_sync)  # Ψ by hand too
 
 
 @settings(SETTINGS, max_examples=800)
@@ -379,10 +289,7 @@ def test_energy_with_range_links_agrees_with_brute_force(seed: int) -> None:
 def test_cadical_with_range_links_agrees_with_brute_force(seed: int, objective: str) -> None:
     problem = range_problem(seed, objective)
     _against_brute_force(problem, "cadical")
-    a, b = solve(problem, backend="z3"), solve(problem, backend="cadical")
-    assert type(a) is type(b)
-    if isinstance(a, Solution):
-        assert isinstance(b, Solution) and a.plan == b.plan  # the canonical plan on both
+    assert_backends_agree(problem)
 
 
 def test_some_random_problems_are_decided_by_range_links() -> None:
@@ -485,14 +392,11 @@ def test_planner_store_key_reads_coordinates_of_metre_links() -> None:
         LINE, LINE_EDGES, {v: (2.0 * i, 0.0) for i, v in enumerate(LINE)}, a.graph.regions
     )
     b = dataclasses.replace(a, graph=moved)
-    pa = PlanningProblem(a, 0, a.initial_state(), a.tasks)
-    pb = PlanningProblem(b, 0, b.initial_state(), b.tasks)
-    assert problem_text(pa) != problem_text(pb)
+    assert problem_text(initial_problem(a)) != problem_text(initial_problem(b))
     # hops do not read coordinates: the key of a hop link is what it was without them
     h = _station(InRange("G", hops=1))
     hb = dataclasses.replace(h, graph=moved)
-    ph = PlanningProblem(h, 0, h.initial_state(), h.tasks)
-    assert problem_text(ph) == problem_text(PlanningProblem(hb, 0, hb.initial_state(), hb.tasks))
+    assert problem_text(initial_problem(h)) == problem_text(initial_problem(hb))
 
 
 def test_viewer_describes_the_link() -> None:
@@ -532,32 +436,7 @@ def test_scenario_map_draws_the_link() -> None:
 
 # -- the format ------------------------------------------------------------------------------
 
-BASE = """\
-format: syncguard/1
-name: range
-horizon: 4
-graph:
-  nodes: {n0: [0, 0], n1: [1, 0], n2: [2, 0]}
-  edges: [[n0, n1], [n1, n2]]
-  regions:
-    base: [n0]
-agents:
-  ground: {kind: ugv, start: n0, nodes: base}
-  uav1: {kind: uav, start: n1}
-sync:
-  uav1: [CLAUSE]
-"""
-CLAUSE_LINE = 13  # the line of `uav1: [CLAUSE]`
-
-
-def _load(clause: str):
-    return parse_scenario(BASE.replace("CLAUSE", clause), "range.yaml")
-
-
-def _problems(clause: str) -> list[tuple[int, int, str, str]]:
-    with pytest.raises(ScenarioError) as info:
-        _load(clause)
-    return [(p.line, p.column, p.field, p.message) for p in info.value.problems]
+FORMAT = ClauseFormat("range")
 
 
 GOOD = {
@@ -574,16 +453,16 @@ GOOD = {
 
 @pytest.mark.parametrize("clause", list(GOOD))
 def test_good_range_clauses_load(clause: str) -> None:
-    mission = _load(clause).mission
+    mission = FORMAT.load(clause).mission
     assert mission.sync["uav1"] == (GOOD[clause],)
 
 
 def test_range_links_mix_with_other_clauses() -> None:
-    text = BASE.replace(
+    text = FORMAT.base.replace(
         "uav1: [CLAUSE]",
         "uav1: [{at: base}, {with: ground}, {within: 1, of: ground}, {within_hops: 2, of: ground}]",
     )
-    rule = parse_scenario(text, "range.yaml").mission.sync["uav1"]
+    rule = FORMAT.parse(text).mission.sync["uav1"]
     assert rule == (
         AtRegion("base", frozenset({"n0"})),
         WithAgent("ground"),
@@ -651,22 +530,18 @@ BAD = [
 
 @pytest.mark.parametrize(("clause", "column", "field", "fragment"), BAD, ids=[b[0] for b in BAD])
 def test_bad_range_clause_is_located(clause: str, column: int, field: str, fragment: str) -> None:
-    problems = _problems(clause)
-    assert any(
-        (line, col, f) == (CLAUSE_LINE, column, field) and fragment in message
-        for line, col, f, message in problems
-    ), problems
-    assert all(line > 0 and col > 0 for line, col, _, _ in problems)
+    FORMAT.assert_located(clause, column, field, fragment)
 
 
 def test_bad_range_clause_through_the_cli(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    path = tmp_path / "bad.yaml"
-    path.write_text(BASE.replace("CLAUSE", "{within: 1, of: grund}"), encoding="utf-8")
-    assert cli_run(["validate", str(path)]) == 2
-    err = capsys.readouterr().err
-    assert f"{path}:13:26: sync.uav1[0].of: unknown agent 'grund' (did you mean 'ground'?)" in err
+    FORMAT.assert_validate_refuses(
+        tmp_path,
+        capsys,
+        "{within: 1, of: grund}",
+        "13:26: sync.uav1[0].of: unknown agent 'grund' (did you mean 'ground'?)",
+    )
 
 
 # The JSON Schema cannot know names or infinities: it is compared on shapes that parse as JSON
@@ -711,27 +586,9 @@ SHAPES: list[dict[str, Any]] = [
 ]
 
 
-def _document(clause: dict[str, Any]) -> dict[str, Any]:
-    doc = yaml.safe_load(BASE.replace("CLAUSE", "{}"))
-    doc = copy.deepcopy(doc)
-    doc["sync"]["uav1"] = [clause]
-    return doc
-
-
 @pytest.mark.parametrize("clause", SHAPES, ids=[json.dumps(s) for s in SHAPES])
 def test_json_schema_agrees_with_validate(clause: dict[str, Any]) -> None:
-    doc = _document(clause)
-    try:
-        parse_scenario(json.dumps(doc), "range.json")  # JSON is YAML
-        validated = True
-    except ScenarioError:
-        validated = False
-    try:
-        jsonschema.validate(doc, SCHEMA, cls=jsonschema.Draft202012Validator)
-        schema_ok = True
-    except jsonschema.ValidationError:
-        schema_ok = False
-    assert schema_ok == validated
+    FORMAT.assert_schema_agrees_with_validate(clause)
 
 
 def test_shipped_schema_is_the_generated_one() -> None:
@@ -742,12 +599,7 @@ def test_shipped_schema_is_the_generated_one() -> None:
 
 
 def test_validate_range_scenarios(capsys: pytest.CaptureFixture[str]) -> None:
-    paths = sorted(DATA.glob("*.yaml"))
-    assert paths
-    assert cli_run(["validate", *map(str, paths)]) == 0
-    out = capsys.readouterr().out
-    for path in paths:
-        assert f"{path}: ok" in out
+    assert_all_validate(DATA, capsys)
 
 
 def test_verify_line_hops(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -775,22 +627,8 @@ def test_verify_line_hops(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     assert "makespan = 6" in out
     u_column = [line.split()[2] for line in out.splitlines()[2:9]]
     assert u_column == ["n2*", "n1*", "n0", "n1*", "n2*", "n3*", "n4"]
-    code = cli_run(
-        ["verify", "--jobs", "1", "--format", "json", "--out-dir", str(tmp_path), str(path)]
-    )
-    report = json.loads(capsys.readouterr().out)
-    verdicts = [(c["property"], c["status"], c["expect"]) for c in report]
-    assert verdicts == [
-        ("plan", "holds", "holds"),
-        ("theorem1", "holds", "holds"),
-        ("sync agent=U", "holds", "holds"),
-        ("sync agent=U assume=none", "violated", "violated"),
-    ], verdicts
-    assert code == 0  # every verdict as expected
-    traces = list(tmp_path.glob("*.trace.json"))
-    assert len(traces) == 1
-    assert cli_run(["trace", "replay", str(traces[0])]) == 0
-    assert "U is not in sync at k* = 1 (it is at n0)" in capsys.readouterr().out
+    replayed = verify_u_sync_and_replay(path, tmp_path, capsys)
+    assert "U is not in sync at k* = 1 (it is at n0)" in replayed
 
 
 def test_verify_metres_scenario(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -4,7 +4,8 @@
 - the format: every bad form is located, and the shipped JSON Schema accepts and refuses the
   same shapes as ``syncguard validate``;
 - the executor's sync test against a connectivity check written here (Floyd–Warshall over the
-  agents, exact distances with fractions, breadth-first search over the edge list);
+  agents) on the distances by hand of tests/support/sync_format.py (exact distances with
+  fractions, breadth-first search over the edge list);
 - the planner (both back ends) against the exhaustive planner of ``tests/bruteforce_planner.py``
   on tiny missions with relays;
 - ``validate``, ``plan`` and ``verify`` on a tiny scenario with verdicts justified by hand.
@@ -12,7 +13,6 @@
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import itertools
 import json
@@ -22,13 +22,25 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
-import jsonschema
 import pytest
-import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bruteforce_planner import Joint, brute_force, to_joint
+from support.sync_format import (
+    SCHEMA,
+    ClauseFormat,
+    assert_all_validate,
+    assert_backends_agree,
+    assert_in_sync_by_hand,
+    assert_psi_by_hand,
+    check_against_brute_force,
+    exact_within,
+    hand_in_sync,
+    hops_between,
+    initial_problem,
+    verify_u_sync_and_replay,
+)
 from syncguard.cli.main import run as cli_run
 from syncguard.model import (
     Agent,
@@ -40,33 +52,21 @@ from syncguard.model import (
     Mission,
     ModelError,
     PlannerConfig,
-    ScenarioError,
     SyncClause,
     TaskSite,
 )
-from syncguard.model.constraints import PlanningProblem, SyncRequirement, check_solution
+from syncguard.model.constraints import PlanningProblem, SyncRequirement
 from syncguard.model.sync import Relay
-from syncguard.planner import Infeasible, Solution, Unknown, solve
+from syncguard.planner import Infeasible, Solution, solve
 from syncguard.planner.cache import free_tail_agents
 from syncguard.planner.explain import explanation
 from syncguard.planner.store import problem_text
-from syncguard.scenario import parse_scenario, scenario_json_schema
+from syncguard.scenario import scenario_json_schema
 from syncguard.views.scenario_map import scenario_dot
 from syncguard.views.viewer import map_data
-from test_planner_bruteforce import random_problem
-from test_range_sync import exact_within, hand_in_sync, hops_between
+from test_planner_bruteforce import SEEDS, SETTINGS, random_problem
 
 DATA = Path(__file__).parent / "data" / "relay"
-SCHEMA = json.loads(
-    (Path(__file__).parents[1] / "src/syncguard/schemas/scenario.schema.json").read_text("utf-8")
-)
-
-SETTINGS = settings(
-    deadline=None,
-    derandomize=True,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
-    database=None,
-)
 
 INF = 10**9
 
@@ -113,7 +113,8 @@ def hand_relayed(mission: Mission, agent: str, joint: Joint, clause: Relay) -> b
 
 
 def hand_sync(mission: Mission, agent: str, joint: Joint) -> bool:
-    """``X^agent_sync`` by hand: relays here, the other clauses by test_range_sync's hand check."""
+    """``X^agent_sync`` by hand: relays here, the other clauses by support.sync_format's hand
+    check."""
     rule = mission.sync.get(agent, ())
     if not rule:
         return True
@@ -273,9 +274,6 @@ def _direct(problem: PlanningProblem) -> PlanningProblem:
     return dataclasses.replace(problem, mission=dataclasses.replace(m, sync=sync))
 
 
-SEEDS = st.integers(0, 2**63 - 1)
-
-
 # -- the model ---------------------------------------------------------------------------------
 
 
@@ -392,12 +390,7 @@ def _random_connectivity_mission(seed: int) -> Mission:
 @settings(SETTINGS, max_examples=400)
 @given(SEEDS, st.randoms(use_true_random=False))
 def test_in_sync_agrees_with_floyd_warshall(seed: int, rng: random.Random) -> None:
-    m = _random_connectivity_mission(seed)
-    nodes = m.graph.nodes
-    for _ in range(20):
-        joint = tuple(AgentState(rng.choice(nodes)) for _ in m.agents)
-        for name in m.agent_names:
-            assert m.in_sync(name, joint) == hand_sync(m, name, to_joint(joint)), (name, joint)
+    assert_in_sync_by_hand(_random_connectivity_mission(seed), rng, hand_sync)
 
 
 def test_random_connectivity_missions_are_not_trivial() -> None:
@@ -425,31 +418,11 @@ def test_random_connectivity_missions_are_not_trivial() -> None:
 
 
 def _against_brute_force(problem: PlanningProblem, backend: str) -> None:
-    expected = brute_force(problem)
-    result = solve(problem, backend=backend)
-    assert not isinstance(result, Unknown), result
-    if not expected.feasible:
-        assert isinstance(result, Infeasible), "the solver found a plan the brute force has not"
-        named = set(result.conflict)
-        core = dataclasses.replace(
-            problem,
-            sites=tuple(x for x in problem.sites if f"site {x.id}" in named),
-            frozen=tuple(x for x in problem.frozen if x.label() in named),
-            sync=tuple(x for x in problem.sync if x.label() in named),
-        )
-        assert not brute_force(core).feasible, f"{result.conflict} is not a conflict"
+    result = check_against_brute_force(problem, backend)
+    if isinstance(result, Infeasible):
         explanation(problem, result.conflict)  # explaining a relay conflict does not fail
-        return
-    assert isinstance(result, Solution), f"brute force finds a plan (makespan {expected.makespan})"
-    check_solution(problem, result.plan)  # Ψ through Mission.in_sync
-    for req in problem.sync:  # and by hand
-        joint = to_joint(result.plan.at(req.step))
-        assert hand_sync(problem.mission, req.agent, joint), req
-    assert result.optimal
-    if problem.objective == "makespan":
-        assert result.value == expected.makespan
     else:
-        assert result.value == expected.energy
+        assert_psi_by_hand(problem, result, hand_sync)  # Ψ by hand too
 
 
 @settings(SETTINGS, max_examples=500)
@@ -475,10 +448,7 @@ def test_chains_agree_with_brute_force(seed: int, objective: str) -> None:
 def test_cadical_chains_agree_with_brute_force(seed: int, objective: str) -> None:
     problem = chain_problem(seed, objective)
     _against_brute_force(problem, "cadical")
-    a, b = solve(problem, backend="z3"), solve(problem, backend="cadical")
-    assert type(a) is type(b)
-    if isinstance(a, Solution):
-        assert isinstance(b, Solution) and a.plan == b.plan
+    assert_backends_agree(problem)
 
 
 @settings(SETTINGS, max_examples=200)
@@ -486,10 +456,7 @@ def test_cadical_chains_agree_with_brute_force(seed: int, objective: str) -> Non
 def test_cadical_with_relays_agrees_with_brute_force(seed: int, objective: str) -> None:
     problem = relay_problem(seed, objective)
     _against_brute_force(problem, "cadical")
-    a, b = solve(problem, backend="z3"), solve(problem, backend="cadical")
-    assert type(a) is type(b)
-    if isinstance(a, Solution):
-        assert isinstance(b, Solution) and a.plan == b.plan  # the canonical plan on both
+    assert_backends_agree(problem)
 
 
 def test_chain_problems_are_decided_by_relays() -> None:
@@ -580,16 +547,14 @@ def test_planner_store_key_reads_coordinates_of_metre_relays() -> None:
     moved = Graph(CHAIN, CHAIN_EDGES, {v: (2.0 * i, 0.0) for i, v in enumerate(CHAIN)})
     moved = dataclasses.replace(moved, regions=a.graph.regions)
     b = dataclasses.replace(a, graph=moved)
-    pa = PlanningProblem(a, 0, a.initial_state(), a.tasks)
-    pb = PlanningProblem(b, 0, b.initial_state(), b.tasks)
-    assert problem_text(pa) != problem_text(pb)
+    assert problem_text(initial_problem(a)) != problem_text(initial_problem(b))
     h = dataclasses.replace(a, sync={"U": (Relay(hops=1),)})
     hb = dataclasses.replace(h, graph=moved)
-    ph = PlanningProblem(h, 0, h.initial_state(), h.tasks)
-    assert problem_text(ph) == problem_text(PlanningProblem(hb, 0, hb.initial_state(), hb.tasks))
+    ph = initial_problem(h)
+    assert problem_text(ph) == problem_text(initial_problem(hb))
     # the relay's fields are in the key
     k1 = dataclasses.replace(h, sync={"U": (Relay(hops=1, max_relays=1),)})
-    assert problem_text(ph) != problem_text(PlanningProblem(k1, 0, k1.initial_state(), k1.tasks))
+    assert problem_text(ph) != problem_text(initial_problem(k1))
 
 
 def test_views_describe_the_relay() -> None:
@@ -616,34 +581,8 @@ def test_views_describe_the_relay() -> None:
 
 # -- the format ------------------------------------------------------------------------------
 
-BASE = """\
-format: syncguard/1
-name: relay
-horizon: 4
-graph:
-  nodes: {n0: [0, 0], n1: [1, 0], n2: [2, 0]}
-  edges: [[n0, n1], [n1, n2]]
-  regions:
-    base: [n0]
-agents:
-  ground: {kind: ugv, start: n0, nodes: base}
-  uav1: {kind: uav, start: n1}
-sync:
-  uav1: [CLAUSE]
-"""
-CLAUSE_LINE = 13  # the line of `uav1: [CLAUSE]`
+FORMAT = ClauseFormat("relay")
 BASE_NODES = frozenset({"n0"})
-
-
-def _load(clause: str):
-    return parse_scenario(BASE.replace("CLAUSE", clause), "relay.yaml")
-
-
-def _problems(clause: str) -> list[tuple[int, int, str, str]]:
-    with pytest.raises(ScenarioError) as info:
-        _load(clause)
-    return [(p.line, p.column, p.field, p.message) for p in info.value.problems]
-
 
 GOOD = {
     "{relay: {within: 2}}": Relay(metres=2.0),
@@ -664,16 +603,16 @@ GOOD = {
 
 @pytest.mark.parametrize("clause", list(GOOD))
 def test_good_relay_clauses_load(clause: str) -> None:
-    mission = _load(clause).mission
+    mission = FORMAT.load(clause).mission
     assert mission.sync["uav1"] == (GOOD[clause],)
 
 
 def test_relays_mix_with_other_clauses() -> None:
-    text = BASE.replace(
+    text = FORMAT.base.replace(
         "uav1: [CLAUSE]",
         "uav1: [{at: base}, {relay: {within: 1}}, {within_hops: 2, of: ground}]",
     )
-    rule = parse_scenario(text, "relay.yaml").mission.sync["uav1"]
+    rule = FORMAT.parse(text).mission.sync["uav1"]
     assert rule == (
         AtRegion("base", frozenset({"n0"})),
         Relay(metres=1.0),
@@ -763,22 +702,18 @@ BAD = [
 
 @pytest.mark.parametrize(("clause", "column", "field", "fragment"), BAD, ids=[b[0] for b in BAD])
 def test_bad_relay_clause_is_located(clause: str, column: int, field: str, fragment: str) -> None:
-    problems = _problems(clause)
-    assert any(
-        (line, col, f) == (CLAUSE_LINE, column, field) and fragment in message
-        for line, col, f, message in problems
-    ), problems
-    assert all(line > 0 and col > 0 for line, col, _, _ in problems)
+    FORMAT.assert_located(clause, column, field, fragment)
 
 
 def test_bad_relay_clause_through_the_cli(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    path = tmp_path / "bad.yaml"
-    path.write_text(BASE.replace("CLAUSE", "{relay: {within: 1}, ground: bsae}"), encoding="utf-8")
-    assert cli_run(["validate", str(path)]) == 2
-    err = capsys.readouterr().err
-    assert f"{path}:13:39: sync.uav1[0].ground: unknown region 'bsae' (did you mean 'base'?)" in err
+    FORMAT.assert_validate_refuses(
+        tmp_path,
+        capsys,
+        "{relay: {within: 1}, ground: bsae}",
+        "13:39: sync.uav1[0].ground: unknown region 'bsae' (did you mean 'base'?)",
+    )
 
 
 # The JSON Schema cannot know names or infinities: it is compared on shapes that parse as JSON
@@ -828,26 +763,9 @@ SHAPES: list[dict[str, Any]] = [
 ]
 
 
-def _document(clause: dict[str, Any]) -> dict[str, Any]:
-    doc = copy.deepcopy(yaml.safe_load(BASE.replace("CLAUSE", "{}")))
-    doc["sync"]["uav1"] = [clause]
-    return doc
-
-
 @pytest.mark.parametrize("clause", SHAPES, ids=[json.dumps(s) for s in SHAPES])
 def test_json_schema_agrees_with_validate(clause: dict[str, Any]) -> None:
-    doc = _document(clause)
-    try:
-        parse_scenario(json.dumps(doc), "relay.json")  # JSON is YAML
-        validated = True
-    except ScenarioError:
-        validated = False
-    try:
-        jsonschema.validate(doc, SCHEMA, cls=jsonschema.Draft202012Validator)
-        schema_ok = True
-    except jsonschema.ValidationError:
-        schema_ok = False
-    assert schema_ok == validated
+    FORMAT.assert_schema_agrees_with_validate(clause)
 
 
 def test_shipped_schema_is_the_generated_one() -> None:
@@ -858,12 +776,7 @@ def test_shipped_schema_is_the_generated_one() -> None:
 
 
 def test_validate_relay_scenarios(capsys: pytest.CaptureFixture[str]) -> None:
-    paths = sorted(DATA.glob("*.yaml"))
-    assert paths
-    assert cli_run(["validate", *map(str, paths)]) == 0
-    out = capsys.readouterr().out
-    for path in paths:
-        assert f"{path}: ok" in out
+    assert_all_validate(DATA, capsys)
 
 
 def test_verify_line_relay(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -892,22 +805,8 @@ def test_verify_line_relay(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     assert "U: 0, 1" in out  # the sync steps of τ^0
     u_column = [line.split()[3] for line in out.splitlines()[2:8]]
     assert u_column == ["n3*", "n4*", "n5", "n6", "n6", "n6"]
-    code = cli_run(
-        ["verify", "--jobs", "1", "--format", "json", "--out-dir", str(tmp_path), str(path)]
-    )
-    report = json.loads(capsys.readouterr().out)
-    verdicts = [(c["property"], c["status"], c["expect"]) for c in report]
-    assert verdicts == [
-        ("plan", "holds", "holds"),
-        ("theorem1", "holds", "holds"),
-        ("sync agent=U", "holds", "holds"),
-        ("sync agent=U assume=none", "violated", "violated"),
-    ], verdicts
-    assert code == 0  # every verdict as expected
-    traces = list(tmp_path.glob("*.trace.json"))
-    assert len(traces) == 1
-    assert cli_run(["trace", "replay", str(traces[0])]) == 0
-    assert "U is not in sync at k* = 1 (it is at n5)" in capsys.readouterr().out
+    replayed = verify_u_sync_and_replay(path, tmp_path, capsys)
+    assert "U is not in sync at k* = 1 (it is at n5)" in replayed
     # no relay allowed: U is never in sync on τ^0
     direct = tmp_path / "direct.yaml"
     text = path.read_text("utf-8").replace("max_relays: 1", "max_relays: 0")
