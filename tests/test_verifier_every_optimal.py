@@ -65,11 +65,13 @@ def compare_every_optimal(
     tally: Counter[str],
     seen: set[object],
     slow: list[list[object]] | None = None,
+    budget_seconds: float = BUDGET_SECONDS,
 ) -> list[str]:
     """Check every property of ``drawn`` under ``plans: every-optimal`` by the verifier and by
     the explicit checker (and under ``own`` by the verifier, for the inclusions); the
     problems found (empty: none). ``tally`` counts what was checked, skipped and found;
-    ``slow`` gets ``[verifier seconds, checker seconds, check]`` of every check."""
+    ``slow`` gets ``[verifier seconds, checker seconds, check]`` of every check;
+    ``budget_seconds`` is the verifier's budget per every-optimal check."""
     scenario = drawn.scenario
     mission = scenario.mission
     systems: dict[str, object] = {}
@@ -86,7 +88,7 @@ def compare_every_optimal(
         own = check(scenario, PropertySpec(*_spec_args(spec)))  # type: ignore[arg-type]
         every_spec = PropertySpec(*_spec_args(spec), plans="every-optimal")  # type: ignore[arg-type]
         started = time.monotonic()
-        every = check(scenario, every_spec, budget_seconds=BUDGET_SECONDS)
+        every = check(scenario, every_spec, budget_seconds=budget_seconds)
         timing: list[object] = [time.monotonic() - started, 0.0, where]
         if slow is not None:
             slow.append(timing)
