@@ -151,6 +151,34 @@ def test_reader_reads_weights_and_negations() -> None:
     assert sat.true_variables() == {"a", "c"}
 
 
+@settings(max_examples=200, deadline=None, derandomize=True, database=None)
+@given(
+    st.lists(st.booleans(), min_size=len(NAMES), max_size=len(NAMES)),
+    st.lists(
+        st.lists(
+            st.tuples(st.sampled_from(NAMES), st.booleans(), st.integers(0, 40_000)),
+            max_size=5,
+        ),
+        max_size=14,  # several of the z3 reader's chunks of digits, and a partial last one
+    ),
+)
+def test_both_readers_read_every_digit(
+    values: list[bool], digits: list[list[tuple[str, bool, int]]]
+) -> None:
+    """Digit = the sum of the weights of its true literals, by hand, on a formula that fixes
+    every variable; large weights make the z3 reader's base (the weight sum) large too."""
+    text = "".join(f"(declare-const {n} Bool)" for n in NAMES) + "".join(
+        f"(assert {n})" if v else f"(assert (not {n}))" for n, v in zip(NAMES, values, strict=True)
+    )
+    truth = dict(zip(NAMES, values, strict=True))
+    spec = [[(n if positive else f"(not {n})", w) for n, positive, w in d] for d in digits]
+    expected = [sum(w for n, positive, w in d if truth[n] == positive) for d in digits]
+    for session in (Z3Session(text), SatSession(text)):
+        reader = session.reader(spec)
+        assert session.check().status == "sat"
+        assert session.read(reader) == expected, type(session).__name__
+
+
 def test_text_outside_the_grammar_is_refused() -> None:
     with pytest.raises(ValueError, match="unknown constant"):
         SatSession("(assert (or a b))")

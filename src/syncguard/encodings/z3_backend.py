@@ -17,7 +17,11 @@ from syncguard.encodings.session import Answer, Reader, Status
 
 __all__ = ["Answer", "Status", "Z3Reader", "Z3Session", "z3_version"]
 
-_CHUNK = 32  # digits per evaluated integer of a Reader
+_CHUNK = 4
+"""Digits per evaluated integer of a Reader. z3's parser pays for the numerals' length (the
+base is a digit's weight sum, 41 617 on the road mission's positions): 32 digits per integer
+took 0.92 s to build a τ^0 reader there, 4 take 0.21 s, and a read of the model 12 ms against
+11 (benchmarks/RESULTS.md, "Reading models")."""
 
 _TRUE = re.compile(r"\(define-fun (\S+) \(\) Bool\s+true\)")
 
