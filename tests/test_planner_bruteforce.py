@@ -579,6 +579,12 @@ def test_runs_of_random_missions_keep_phi_and_psi(seed: int, algorithm: str) -> 
         planner=dataclasses.replace(mission.planner, algorithm=algorithm),
         envelope=Envelope(mission.agent_names, 1, mission.horizon, 1, 1, 2),
     )
+    check_run_and_one_disturbance(mission, rng)
+
+
+def check_run_and_one_disturbance(mission: Mission, rng: random.Random) -> None:
+    """:func:`_check_run` on the mission's undisturbed run and on a run with one disturbance
+    of its envelope, drawn by ``rng`` along the undisturbed run (none when it has no plan)."""
     base = run(mission, SyncPlanner(mission), [])
     _check_run(mission, base)
     if base.records[0].plan is None:

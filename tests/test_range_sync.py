@@ -51,7 +51,6 @@ from syncguard.model import (
     PlannerConfig,
     TaskSite,
     WithAgent,
-    envelope_events,
 )
 from syncguard.model.constraints import PlanningProblem, SyncRequirement
 from syncguard.planner import Infeasible, Solution, SyncPlanner, solve
@@ -248,19 +247,7 @@ def test_runs_sync_on_the_realized_joint_state(seed: int, algorithm: str) -> Non
         planner=PlannerConfig(algorithm=algorithm),  # type: ignore[arg-type]
         envelope=Envelope(mission.agent_names, 1, mission.horizon, 1, 0, 1),
     )
-    base = run_mission(mission, SyncPlanner(mission), [])
-    test_planner_bruteforce._check_run(mission, base)
-    if base.records[0].plan is None:
-        return
-    events = [
-        ev
-        for rec in base.records[1:]
-        for a in mission.agent_names
-        for ev in envelope_events(mission, a, rec.step, rec.intended[mission.index(a)])
-    ]
-    if events:
-        disturbed = run_mission(mission, SyncPlanner(mission), [rng.choice(events)])
-        test_planner_bruteforce._check_run(mission, disturbed)
+    test_planner_bruteforce.check_run_and_one_disturbance(mission, rng)
 
 
 # -- the planner against the exhaustive search -------------------------------------------------

@@ -23,6 +23,7 @@ from typing import Any
 
 import pytest
 
+from bruteforce_planner import graph_hops
 from syncguard.cli.main import run
 from syncguard.model import InRange, Mission, Relay
 from syncguard.scenario import load_scenario
@@ -54,22 +55,9 @@ def embedded(html: str) -> dict[str, Any]:
 
 
 def hops(mission: Mission, a: str, b: str) -> float:
-    """Shortest path length between two nodes on the whole graph, by hand."""
-    adjacent: dict[str, set[str]] = {v: set() for v in mission.graph.nodes}
-    for u, v in mission.graph.edges:
-        adjacent[u].add(v)
-        adjacent[v].add(u)
-    dist = {a: 0}
-    frontier = [a]
-    while frontier:
-        frontier_next = []
-        for v in frontier:
-            for u in sorted(adjacent[v]):
-                if u not in dist:
-                    dist[u] = dist[v] + 1
-                    frontier_next.append(u)
-        frontier = frontier_next
-    return dist.get(b, math.inf)
+    """Shortest path length between two nodes on the whole graph, by hand (the exhaustive
+    planner's breadth-first search over the edge list)."""
+    return graph_hops(mission.graph, a).get(b, math.inf)
 
 
 def close(mission: Mission, clause: InRange | Relay, a: str, b: str) -> bool:
