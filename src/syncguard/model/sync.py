@@ -7,11 +7,13 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
-
-import networkx as nx
+from typing import TYPE_CHECKING
 
 from syncguard.model.exceptions import ModelError
 from syncguard.model.graph import Graph
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 
 @dataclass(frozen=True)
@@ -182,6 +184,8 @@ def relayed_from(
     """The agents (numbered ``0..agents-1``) joined to a grounded agent by a chain of at most
     ``layers`` ``links`` (undirected), grounded agents included: one breadth-first search of
     the communication graph from all grounded agents at once, as networkx computes it."""
+    import networkx as nx  # here, not at the top: only relay missions need it (0.15 s to import)
+
     talk: nx.Graph[int] = nx.Graph()
     talk.add_nodes_from(range(agents))
     talk.add_edges_from(links)
